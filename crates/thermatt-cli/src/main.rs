@@ -1,0 +1,2 @@
+//! The `thermatt` ground tool.
+fn main() {}

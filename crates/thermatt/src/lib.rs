@@ -1,0 +1,44 @@
+//! # thermatt
+//!
+//! Spacecraft attitude determination from the external heat fluxes absorbed by flat plate sensors on the
+//! spacecraft's faces: direct sunlight, planet-reflected sunlight (albedo) and planet infrared.
+//!
+//! The method follows E. V. Chebakov's 2020 MAI dissertation ("Development of a method for determining the
+//! angular position of a spacecraft from external heat fluxes"); equation numbers such as (1.73) in these docs
+//! are the dissertation's own. Where the printed text is wrong we implement the corrected form; every such
+//! departure is listed in `docs/DEVIATIONS.md`.
+//!
+//! The crate is `#![no_std]` and never allocates. Per-evaluation numerics are generic over
+//! `T: RealField + Copy` so that the same source runs in f64 on the ground and in f32 on a Cortex-M4F.
+//!
+//! ## Layers (lower layers never import upper ones)
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`frames`] | the attitude angles (ϑ, ψ, γ), the matrices A (1.14) and B (1.20), DCM and quaternion |
+//! | [`orbit`] | Keplerian orbits from the dissertation's inputs, Kepler's equation, TLE orbits via SGP4 |
+//! | [`time`] | UTC epochs (calendar ↔ Julian date), no_std |
+//! | [`sun`] | the Sun direction: the dissertation's equinox model and a dated almanac model |
+//! | [`planet`] | planet constants (Table 4.2) and their sources |
+//! | [`shadow`] | the cylindrical-umbra shadow test (1.79) |
+//!
+//! ## Units and conventions
+//!
+//! Angles are radians inside the crate, fluxes W/m², lengths metres unless a name says `_km`, time seconds.
+//! See [`frames`] for the frame and quaternion conventions.
+#![no_std]
+#![cfg_attr(docsrs, feature(doc_cfg))]
+// Input can reach every library path, so these are errors in CI (`-D warnings`); tests may unwrap.
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)
+)]
+
+pub mod frames;
+pub mod orbit;
+pub mod planet;
+pub mod shadow;
+pub mod sun;
+pub mod time;
+
+pub use nalgebra;

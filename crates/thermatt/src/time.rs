@@ -1,0 +1,1 @@
+//! UTC epochs without std: calendar ↔ Julian date.
