@@ -33,6 +33,8 @@
     not(test),
     warn(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)
 )]
+// `!(x <= limit)` is the NaN-rejecting comparison this crate relies on; keep it readable as written.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod frames;
 pub mod orbit;

@@ -1,0 +1,1 @@
+//! Library side of the `thermatt` ground tool: scenario files and command implementations.
