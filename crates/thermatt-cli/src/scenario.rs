@@ -1,0 +1,154 @@
+//! The scenario TOML format (see the README's "Scenario files" section).
+//!
+//! A scenario describes one epoch: the planet, the orbit (Keplerian elements or a TLE), the Sun (the
+//! dissertation's days since the vernal equinox, or a UTC date), and optionally the attitude, the sensors and a
+//! measurement. Parsing is strict: unknown keys are errors, so that a typo never silently falls back to a default.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Planet name (`earth`, `moon`, `venus`, `mars`, `mercury`); default `earth`.
+    pub planet: Option<String>,
+    /// Solar constant S₀ at 1 AU (W/m²); default 1398 W/m² (the dissertation's value).
+    pub solar_constant_w_m2: Option<f64>,
+    /// The orbit.
+    pub orbit: OrbitSpec,
+    /// The Sun model and epoch.
+    pub sun: SunSpec,
+    /// The attitude (true attitude for simulations).
+    pub attitude: Option<AttitudeSpec>,
+    /// A sensor preset, e.g. `"cubesat-6"`.
+    pub sensors: Option<String>,
+    /// Explicit sensors, in order.
+    #[serde(default)]
+    pub sensor: Vec<SensorSpec>,
+    /// Measured absorbed fluxes.
+    pub measurement: Option<MeasurementSpec>,
+    /// Expected results of a reference case (used by tests; ignored by commands).
+    pub expected: Option<toml::Table>,
+}
+
+/// The `[orbit]` table.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitSpec {
+    /// Perigee altitude H_π (km above the mean radius).
+    pub perigee_altitude_km: Option<f64>,
+    /// Apogee altitude H_a (km above the mean radius).
+    pub apogee_altitude_km: Option<f64>,
+    /// Right ascension of the ascending node Ω (deg).
+    pub raan_deg: Option<f64>,
+    /// Inclination i (deg).
+    pub inclination_deg: Option<f64>,
+    /// Argument of perigee ω (deg); may be omitted for a circular orbit.
+    pub arg_perigee_deg: Option<f64>,
+    /// Argument of latitude u (deg).
+    pub arg_latitude_deg: Option<f64>,
+    /// Time since the ascending node (s), instead of `arg_latitude_deg`.
+    pub seconds_since_ascending_node: Option<f64>,
+    /// Two-line element set, instead of the elements above (needs `[sun] utc`).
+    pub tle: Option<[String; 2]>,
+}
+
+/// The `[sun]` table.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunSpec {
+    /// Days since the vernal equinox Δt (the dissertation's model).
+    pub days_since_vernal_equinox: Option<f64>,
+    /// A UTC epoch, ISO 8601 (the dated almanac model).
+    pub utc: Option<String>,
+}
+
+/// The `[attitude]` table.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttitudeSpec {
+    /// Pitch ϑ (deg).
+    pub pitch_deg: f64,
+    /// Yaw ψ (deg).
+    pub yaw_deg: f64,
+    /// Roll γ (deg).
+    pub roll_deg: f64,
+}
+
+/// One `[[sensor]]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// A label, e.g. `"+X"`.
+    pub name: Option<String>,
+    /// Direction angles (α_N, β_N, γ_N) of the normal in the body frame (deg) (1.13).
+    pub direction_angles_deg: Option<[f64; 3]>,
+    /// The normal as a body-frame vector (need not be unit), instead of direction angles.
+    pub normal: Option<[f64; 3]>,
+    /// Solar absorptivity A_S.
+    pub absorptivity: f64,
+    /// IR emissivity ε.
+    pub emissivity: f64,
+}
+
+/// The `[measurement]` table.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementSpec {
+    /// Measured absorbed flux per sensor (W/m²), in sensor order.
+    pub absorbed_flux_w_m2: Vec<f64>,
+}
+
+/// Errors reading a scenario.
+#[derive(Debug)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    Io {
+        /// The path.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or has unknown or mistyped keys.
+    Parse {
+        /// The path.
+        path: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// The scenario is well-formed TOML but inconsistent.
+    Invalid {
+        /// What is wrong, naming the key and value.
+        message: String,
+    },
+}
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScenarioError::Io { path, source } => write!(f, "cannot read {path}: {source}"),
+            ScenarioError::Parse { path, message } => write!(f, "{path}: {message}"),
+            ScenarioError::Invalid { message } => f.write_str(message),
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl Scenario {
+    /// Reads and parses a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { path: path.display().to_string(), source })?;
+        Self::parse(&text).map_err(|e| match e {
+            ScenarioError::Parse { message, .. } => ScenarioError::Parse { path: path.display().to_string(), message },
+            other => other,
+        })
+    }
+
+    /// Parses scenario text.
+    pub fn parse(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse { path: "<scenario>".into(), message: e.to_string() })
+    }
+}

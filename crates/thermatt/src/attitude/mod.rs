@@ -1,0 +1,115 @@
+//! The attitude solver (§2): least squares over (ϑ, ψ, γ) by conjugate directions with a vector step, and random
+//! restarts over the definition ranges.
+//!
+//! * [`problem`]: the functional J (3.5) over a [`FluxModel`], with input validation.
+//! * [`descent`]: one conjugate-direction descent, its safeguards and stopping rules.
+//! * [`restarts`]: random restarts, the table of distinct minima, ambiguity and observability.
+
+pub mod descent;
+pub mod problem;
+pub mod restarts;
+
+pub use descent::{descend, Descent, DescentConfig, StopReason};
+pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
+pub use restarts::{solve, Candidate, RestartConfig, Solution, MAX_CANDIDATES};
+
+use core::fmt;
+
+/// Errors of the attitude solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AttitudeError {
+    /// Fewer than three sensors: three angles need at least three equations.
+    TooFewSensors {
+        /// Sensors given.
+        count: usize,
+    },
+    /// More sensors than the fixed buffers hold.
+    TooManySensors {
+        /// Sensors given.
+        count: usize,
+        /// The capacity, [`MAX_SENSORS`].
+        max: usize,
+    },
+    /// The measurement count differs from the sensor count.
+    MeasurementCount {
+        /// Measurements given.
+        measurements: usize,
+        /// Sensors in the model.
+        sensors: usize,
+    },
+    /// A measured flux is NaN or infinite.
+    NonFiniteFlux {
+        /// Sensor index.
+        sensor: usize,
+        /// The value (W/m²).
+        value_w_m2: f64,
+    },
+    /// A measured flux is negative; absorbed external flux cannot be.
+    NegativeFlux {
+        /// Sensor index.
+        sensor: usize,
+        /// The value (W/m²).
+        value_w_m2: f64,
+    },
+    /// The sensor normals span fewer than three dimensions.
+    NormalsDoNotSpan {
+        /// The smallest eigenvalue of Σ N Nᵀ (a rank-deficient layout gives ≈ 0).
+        smallest_eigenvalue: f64,
+    },
+    /// The model gave a non-finite flux, cost or gradient at an attitude.
+    NonFiniteModel {
+        /// Pitch (rad).
+        pitch_rad: f64,
+        /// Yaw (rad).
+        yaw_rad: f64,
+        /// Roll (rad).
+        roll_rad: f64,
+    },
+    /// A step produced non-finite angles.
+    NonFiniteStep,
+    /// The flux model reported an error (its own error is described by the model's module).
+    Model {
+        /// A static description from the model.
+        what: &'static str,
+    },
+    /// No start was given and zero random restarts were requested.
+    NoStarts,
+}
+
+impl fmt::Display for AttitudeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            AttitudeError::TooFewSensors { count } => {
+                write!(f, "{count} sensors given; at least 3 are needed for three angles")
+            }
+            AttitudeError::TooManySensors { count, max } => write!(f, "{count} sensors given; at most {max} supported"),
+            AttitudeError::MeasurementCount { measurements, sensors } => {
+                write!(f, "{measurements} measurements given for {sensors} sensors")
+            }
+            AttitudeError::NonFiniteFlux { sensor, value_w_m2 } => {
+                write!(f, "measured flux of sensor {sensor} is not finite ({value_w_m2} W/m²)")
+            }
+            AttitudeError::NegativeFlux { sensor, value_w_m2 } => {
+                write!(f, "measured flux of sensor {sensor} is negative ({value_w_m2} W/m²)")
+            }
+            AttitudeError::NormalsDoNotSpan { smallest_eigenvalue } => write!(
+                f,
+                "sensor normals span fewer than 3 dimensions (smallest eigenvalue of ΣNNᵀ = {smallest_eigenvalue})"
+            ),
+            AttitudeError::NonFiniteModel {
+                pitch_rad,
+                yaw_rad,
+                roll_rad,
+            } => write!(
+                f,
+                "flux model is not finite at pitch {pitch_rad} rad, yaw {yaw_rad} rad, roll {roll_rad} rad"
+            ),
+            AttitudeError::NonFiniteStep => f.write_str("descent step produced non-finite angles"),
+            AttitudeError::Model { what } => write!(f, "flux model error: {what}"),
+            AttitudeError::NoStarts => f.write_str("no starting point and zero restarts requested"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,201 @@
+//! The least-squares problem (3.5): J(ξ) = Σ_m (q_Σm(ξ) − q_m^exp)², ξ = (ϑ, ψ, γ).
+
+use super::AttitudeError;
+use crate::frames::Attitude;
+use nalgebra::{convert, RealField, Vector3};
+
+/// The most sensors a problem can hold. Fixed so that every buffer lives on the stack.
+pub const MAX_SENSORS: usize = 16;
+
+/// A forward flux model: absorbed flux per sensor and its analytic Jacobian at an attitude.
+///
+/// `flux::FluxModel` implements this for the physical model; tests implement it with synthetic models.
+pub trait FluxModel<T: RealField + Copy> {
+    /// The number of sensors M.
+    fn sensor_count(&self) -> usize;
+
+    /// Writes the absorbed flux q_Σm (W/m²) of each sensor into `flux[m]` and its partial derivatives
+    /// ∂q_Σm/∂(ϑ, ψ, γ) (W/m² per rad) into `jacobian[m]`. Both slices have length [`FluxModel::sensor_count`].
+    fn evaluate(&self, attitude: &Attitude<T>, flux: &mut [T], jacobian: &mut [[T; 3]]) -> Result<(), AttitudeError>;
+
+    /// The body-frame unit normals of the sensors, used for the span check. `None` if unknown.
+    fn normal(&self, sensor: usize) -> Option<Vector3<T>>;
+
+    /// Which angles the measurement can determine at this epoch. The default says all of them.
+    fn observability(&self) -> Observability {
+        Observability {
+            yaw_observable: true,
+            planet_negligible: false,
+        }
+    }
+}
+
+/// What the measurement geometry can determine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Observability {
+    /// `false` in shadow: only planet IR remains, which depends on the angle to nadir alone, so rotation about
+    /// the radial axis (yaw ψ) is invisible. The solver then holds yaw at 0, as the dissertation does (§2.3).
+    pub yaw_observable: bool,
+    /// `true` far from the planet, where albedo and planet IR are negligible against direct sunlight: only the Sun
+    /// vector is seen and rotation about it is unobservable. The solver still runs; the flag warns.
+    pub planet_negligible: bool,
+}
+
+/// Residuals, cost and gradient at one attitude.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation<T> {
+    /// Number of sensors M (the used prefix of the arrays).
+    pub count: usize,
+    /// Modelled absorbed flux per sensor (W/m²).
+    pub flux: [T; MAX_SENSORS],
+    /// Residual q_Σm − q_m^exp per sensor (W/m²).
+    pub residual: [T; MAX_SENSORS],
+    /// Jacobian rows ∂q_Σm/∂(ϑ, ψ, γ) (W/m² per rad).
+    pub jacobian: [[T; 3]; MAX_SENSORS],
+    /// J (W²/m⁴).
+    pub cost: T,
+    /// ∇J = 2 Σ_m r_m ∂q_m/∂ξ (W²/m⁴ per rad).
+    pub gradient: Vector3<T>,
+}
+
+/// The problem: a flux model and the measured absorbed fluxes.
+#[derive(Debug, Clone, Copy)]
+pub struct Problem<'a, T, M> {
+    model: &'a M,
+    measured: [T; MAX_SENSORS],
+    count: usize,
+}
+
+impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
+    /// Builds the problem, validating the measurement.
+    ///
+    /// Errors: fewer than three sensors, more than [`MAX_SENSORS`], a measurement count that differs from the
+    /// sensor count, NaN/infinite or negative fluxes, and sensor normals that span fewer than three dimensions.
+    pub fn new(model: &'a M, measured_w_m2: &[T]) -> Result<Self, AttitudeError> {
+        let count = model.sensor_count();
+        if count < 3 {
+            return Err(AttitudeError::TooFewSensors { count });
+        }
+        if count > MAX_SENSORS {
+            return Err(AttitudeError::TooManySensors {
+                count,
+                max: MAX_SENSORS,
+            });
+        }
+        if measured_w_m2.len() != count {
+            return Err(AttitudeError::MeasurementCount {
+                measurements: measured_w_m2.len(),
+                sensors: count,
+            });
+        }
+        let mut measured = [T::zero(); MAX_SENSORS];
+        for (index, (slot, &q)) in measured.iter_mut().zip(measured_w_m2).enumerate() {
+            let v = to_f64(q);
+            if !q.is_finite() {
+                return Err(AttitudeError::NonFiniteFlux {
+                    sensor: index,
+                    value_w_m2: v,
+                });
+            }
+            if q < T::zero() {
+                return Err(AttitudeError::NegativeFlux {
+                    sensor: index,
+                    value_w_m2: v,
+                });
+            }
+            *slot = q;
+        }
+        check_span(model, count)?;
+        Ok(Problem { model, measured, count })
+    }
+
+    /// The number of sensors.
+    pub fn sensor_count(&self) -> usize {
+        self.count
+    }
+
+    /// The measured fluxes (W/m²).
+    pub fn measured(&self) -> &[T] {
+        self.measured.get(..self.count).unwrap_or(&[])
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'a M {
+        self.model
+    }
+
+    /// Evaluates residuals, J and ∇J at an attitude.
+    pub fn evaluate(&self, attitude: &Attitude<T>) -> Result<Evaluation<T>, AttitudeError> {
+        let n = self.count;
+        let mut e = Evaluation {
+            count: n,
+            flux: [T::zero(); MAX_SENSORS],
+            residual: [T::zero(); MAX_SENSORS],
+            jacobian: [[T::zero(); 3]; MAX_SENSORS],
+            cost: T::zero(),
+            gradient: Vector3::zeros(),
+        };
+        let (flux, jac) = match (e.flux.get_mut(..n), e.jacobian.get_mut(..n)) {
+            (Some(f), Some(j)) => (f, j),
+            _ => {
+                return Err(AttitudeError::TooManySensors {
+                    count: n,
+                    max: MAX_SENSORS,
+                })
+            }
+        };
+        self.model.evaluate(attitude, flux, jac)?;
+        let two: T = convert(2.0);
+        for m in 0..n {
+            let (Some(&q), Some(&meas), Some(row)) = (e.flux.get(m), self.measured.get(m), e.jacobian.get(m)) else {
+                break;
+            };
+            let r = q - meas;
+            if let Some(slot) = e.residual.get_mut(m) {
+                *slot = r;
+            }
+            e.cost += r * r;
+            e.gradient += Vector3::new(row[0], row[1], row[2]) * (two * r);
+        }
+        if !(e.cost.is_finite() && e.gradient.iter().all(|g| g.is_finite())) {
+            return Err(AttitudeError::NonFiniteModel {
+                pitch_rad: to_f64(attitude.pitch),
+                yaw_rad: to_f64(attitude.yaw),
+                roll_rad: to_f64(attitude.roll),
+            });
+        }
+        Ok(e)
+    }
+}
+
+/// Checks that the sensor normals span three dimensions: the smallest eigenvalue of Σ N Nᵀ must exceed a
+/// tolerance (normals are unit, so the trace is M).
+fn check_span<T: RealField + Copy, M: FluxModel<T>>(model: &M, count: usize) -> Result<(), AttitudeError> {
+    let mut scatter = nalgebra::Matrix3::<T>::zeros();
+    let mut known = 0usize;
+    for m in 0..count {
+        if let Some(n) = model.normal(m) {
+            scatter += n * n.transpose();
+            known += 1;
+        }
+    }
+    if known < count {
+        // The model cannot say; the solver's singular-step guard still protects the descent.
+        return Ok(());
+    }
+    let eig = scatter.symmetric_eigenvalues();
+    let smallest = eig.iter().fold(T::max_value().unwrap_or(T::one()), |a, &b| a.min(b));
+    // A rank-2 layout has smallest eigenvalue 0 up to rounding; 1e-4 of a single normal's weight is far above
+    // f32 rounding (≈1e-7 · M) and far below any real three-axis layout (a cube gives 2).
+    let tol: T = convert(1e-4);
+    if !(smallest > tol) {
+        return Err(AttitudeError::NormalsDoNotSpan {
+            smallest_eigenvalue: to_f64(smallest),
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn to_f64<T: RealField + Copy>(x: T) -> f64 {
+    x.to_subset().unwrap_or(f64::NAN)
+}

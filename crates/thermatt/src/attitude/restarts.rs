@@ -1,0 +1,245 @@
+//! Random restarts (§2.3): descents from uniform random starts, a table of distinct minima, and ambiguity.
+//!
+//! Starts are drawn uniformly in the definition ranges, ϑ ∈ [−90°, 90°], ψ, γ ∈ [−180°, 180°), from an injected
+//! RNG, so that a seeded generator makes the result bit-reproducible. Minima closer than
+//! [`RestartConfig::merge_angle_rad`] (a rotation angle, so equivalent triples merge) are one candidate.
+//!
+//! **Ambiguity.** The result is flagged `ambiguous` when a distinct candidate fits nearly as well as the best:
+//! J_alt ≤ `ambiguity_ratio` · J_best + `ambiguity_floor_w2_m4`. With the defaults (ratio 2, floor 1 W²/m⁴ per
+//! sensor) an alternative whose RMS residual is within √2 of the best, or within 1 W/m² RMS when the best fits
+//! exactly, is reported.
+
+use super::descent::{descend, Descent, DescentConfig, StopReason};
+use super::problem::{FluxModel, Observability, Problem};
+use super::AttitudeError;
+use crate::frames::Attitude;
+use nalgebra::{convert, RealField, UnitQuaternion};
+use rand_core::RngCore;
+
+/// Capacity of the table of distinct minima.
+pub const MAX_CANDIDATES: usize = 8;
+
+/// Settings of the restart solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestartConfig<T> {
+    /// Number of random starts (the dissertation uses 1000).
+    pub restarts: usize,
+    /// Minima closer than this rotation angle (rad) are merged.
+    pub merge_angle_rad: T,
+    /// Ambiguity threshold ratio κ: a candidate with J ≤ κ·J_best + floor makes the result ambiguous.
+    pub ambiguity_ratio: T,
+    /// Ambiguity floor per sensor (W²/m⁴), multiplied by the sensor count.
+    pub ambiguity_floor_w2_m4: T,
+    /// The descent settings.
+    pub descent: DescentConfig<T>,
+}
+
+impl<T: RealField + Copy> Default for RestartConfig<T> {
+    /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, default descent.
+    fn default() -> Self {
+        RestartConfig {
+            restarts: 1000,
+            merge_angle_rad: T::pi() / convert(180.0),
+            ambiguity_ratio: convert(2.0),
+            ambiguity_floor_w2_m4: T::one(),
+            descent: DescentConfig::default(),
+        }
+    }
+}
+
+/// One distinct local minimum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate<T> {
+    /// The attitude at the minimum.
+    pub attitude: Attitude<T>,
+    /// J there (W²/m⁴).
+    pub cost: T,
+    /// How many descents ended in this minimum.
+    pub hits: usize,
+}
+
+/// The result of a determination.
+#[derive(Debug, Clone, Copy)]
+pub struct Solution<T> {
+    /// The best attitude (lowest J), in the definition ranges.
+    pub attitude: Attitude<T>,
+    /// J at the best attitude (W²/m⁴).
+    pub cost: T,
+    /// The best attitude's quaternion (see [`crate::frames`] for the convention).
+    pub quaternion: UnitQuaternion<T>,
+    /// The descent that found the best attitude.
+    pub best_descent: Descent<T>,
+    /// Total iterations over all descents.
+    pub iterations: usize,
+    /// Total model evaluations over all descents.
+    pub evaluations: usize,
+    /// Descents run.
+    pub restarts: usize,
+    /// The distinct minima, best first; `candidate_count` of them are valid.
+    pub candidates: [Option<Candidate<T>>; MAX_CANDIDATES],
+    /// Number of valid entries in `candidates`.
+    pub candidate_count: usize,
+    /// A distinct minimum fits nearly as well as the best (see the module docs).
+    pub ambiguous: bool,
+    /// Which angles were determined: `[pitch, yaw, roll]`. Yaw is `false` when held (shadow).
+    pub determined: [bool; 3],
+    /// The epoch's observability as reported by the model.
+    pub observability: Observability,
+}
+
+impl<T: RealField + Copy> Solution<T> {
+    /// The valid candidates, best first.
+    pub fn candidates(&self) -> impl Iterator<Item = &Candidate<T>> {
+        self.candidates.iter().flatten()
+    }
+}
+
+/// Table of distinct minima, sorted by cost.
+struct Table<T> {
+    slots: [Option<Candidate<T>>; MAX_CANDIDATES],
+    len: usize,
+}
+
+impl<T: RealField + Copy> Table<T> {
+    fn new() -> Self {
+        Table {
+            slots: [None; MAX_CANDIDATES],
+            len: 0,
+        }
+    }
+
+    fn insert(&mut self, attitude: Attitude<T>, cost: T, merge: T) {
+        for c in self.slots.iter_mut().flatten() {
+            if c.attitude.rotation_angle_to(&attitude) <= merge {
+                c.hits += 1;
+                if cost < c.cost {
+                    c.attitude = attitude;
+                    c.cost = cost;
+                }
+                self.sort();
+                return;
+            }
+        }
+        let new = Candidate {
+            attitude,
+            cost,
+            hits: 1,
+        };
+        if self.len < MAX_CANDIDATES {
+            if let Some(slot) = self.slots.get_mut(self.len) {
+                *slot = Some(new);
+                self.len += 1;
+            }
+        } else if let Some(last) = self.slots.last_mut() {
+            if last.is_some_and(|l| cost < l.cost) {
+                *last = Some(new);
+            }
+        }
+        self.sort();
+    }
+
+    fn sort(&mut self) {
+        // Insertion sort on ≤ 8 entries; `None` sorts last.
+        for i in 1..self.len {
+            let mut j = i;
+            while j > 0 {
+                let swap = match (self.slots.get(j - 1), self.slots.get(j)) {
+                    (Some(Some(a)), Some(Some(b))) => b.cost < a.cost,
+                    _ => false,
+                };
+                if !swap {
+                    break;
+                }
+                self.slots.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    }
+}
+
+/// A uniform draw in [0, 1) from 53 random bits.
+fn unit<R: RngCore>(rng: &mut R) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Draws a start uniformly in the definition ranges; yaw is 0 when it is held.
+pub fn random_start<T: RealField + Copy, R: RngCore>(rng: &mut R, yaw_free: bool) -> Attitude<T> {
+    let pi = core::f64::consts::PI;
+    let pitch = (unit(rng) - 0.5) * pi;
+    let yaw = (unit(rng) - 0.5) * 2.0 * pi;
+    let roll = (unit(rng) - 0.5) * 2.0 * pi;
+    Attitude {
+        pitch: convert(pitch),
+        yaw: if yaw_free { convert(yaw) } else { T::zero() },
+        roll: convert(roll),
+    }
+}
+
+/// Determines the attitude: descents from `extra_starts` (e.g. a previous solution or published starting
+/// points), then `config.restarts` random starts, keeping the table of distinct minima.
+///
+/// In shadow (the model reports yaw unobservable) yaw is held at 0 and only (ϑ, γ) are solved, as in the
+/// dissertation; [`Solution::determined`] says so. Errors: a model error at a start point, or no start at all.
+pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    extra_starts: &[Attitude<T>],
+    rng: &mut R,
+) -> Result<Solution<T>, AttitudeError> {
+    let observability = problem.model().observability();
+    let mut descent_cfg = config.descent;
+    if !observability.yaw_observable {
+        descent_cfg.free[1] = false;
+    }
+    let yaw_free = descent_cfg.free[1];
+    let mut table = Table::new();
+    let mut best: Option<Descent<T>> = None;
+    let (mut iterations, mut evaluations, mut runs) = (0usize, 0usize, 0usize);
+
+    let total = extra_starts.len().saturating_add(config.restarts);
+    for k in 0..total {
+        let start = match extra_starts.get(k) {
+            Some(s) if yaw_free => *s,
+            Some(s) => Attitude { yaw: T::zero(), ..*s },
+            None => random_start(rng, yaw_free),
+        };
+        let d = descend(problem, &start, &descent_cfg)?;
+        runs += 1;
+        iterations += d.iterations;
+        evaluations += d.evaluations;
+        table.insert(d.attitude, d.cost, config.merge_angle_rad);
+        if best.is_none_or(|b| d.cost < b.cost) {
+            best = Some(d);
+        }
+    }
+    let best = best.ok_or(AttitudeError::NoStarts)?;
+
+    let floor = config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64);
+    let threshold = config.ambiguity_ratio * best.cost + floor;
+    let ambiguous = table
+        .slots
+        .iter()
+        .flatten()
+        .filter(|c| c.attitude.rotation_angle_to(&best.attitude) > config.merge_angle_rad)
+        .any(|c| c.cost <= threshold);
+
+    Ok(Solution {
+        attitude: best.attitude,
+        cost: best.cost,
+        quaternion: best.attitude.quaternion(),
+        best_descent: best,
+        iterations,
+        evaluations,
+        restarts: runs,
+        candidates: table.slots,
+        candidate_count: table.len,
+        ambiguous,
+        determined: [true, yaw_free, true],
+        observability,
+    })
+}
+
+/// Returns `true` if the descent converged by one of the two stopping rules (3.79)/(3.80).
+pub fn converged(stop: StopReason) -> bool {
+    matches!(stop, StopReason::GradientSmall | StopReason::AnglesStuck)
+}
