@@ -764,6 +764,21 @@ mod tests {
     }
 
     #[test]
+    fn absurd_times_give_finite_states() {
+        // Meaningless but finite: no NaN leaks out for any finite time.
+        let orbit = case_2();
+        for t in [1e9, -1e9, 1e200, -1e300, f64::MAX] {
+            let s = orbit.state_at_time_since_node(t).unwrap();
+            let u = s.arg_latitude_rad.unwrap();
+            assert!((0.0..TAU).contains(&u), "t {t}: u {u}");
+            assert!(
+                s.radius_m.is_finite() && s.b_matrix.iter().all(|x| x.is_finite()),
+                "t {t}"
+            );
+        }
+    }
+
+    #[test]
     fn every_planet_builds_a_low_orbit() {
         for p in Planet::ALL {
             let orbit = KeplerOrbit::new(

@@ -381,14 +381,64 @@ pub(crate) fn finite(input: OrbitInput, value: f64) -> Result<f64, OrbitError> {
     }
 }
 
-/// Wraps an angle into [0, 2π).
+/// Wraps a finite angle into [0, 2π). `fmod` is exact, so this stays in range even for huge arguments.
 pub(crate) fn wrap_two_pi(x: f64) -> f64 {
     let two_pi = core::f64::consts::TAU;
-    let r = x - two_pi * libm::floor(x / two_pi);
-    // Rounding can land exactly on 2π for tiny negative x.
+    let mut r = libm::fmod(x, two_pi); // r ∈ (−2π, 2π), exact
+    if r < 0.0 {
+        r += two_pi;
+    }
+    // Rounding of r + 2π can land exactly on 2π for tiny negative r.
     if r >= two_pi {
         0.0
     } else {
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_two_pi_stays_in_range() {
+        use core::f64::consts::TAU;
+        for x in [
+            0.0,
+            1.0,
+            -1.0,
+            TAU,
+            -TAU,
+            -1e-300,
+            1e300,
+            -1e300,
+            7.0 * TAU + 0.5,
+            f64::MAX,
+            -f64::MAX,
+        ] {
+            let r = wrap_two_pi(x);
+            assert!((0.0..TAU).contains(&r), "{x} → {r}");
+        }
+        // Exact for moderate arguments: 7·2π + 0.5 ↦ 0.5 up to the rounding of 7·2π (~1e-15).
+        assert!((wrap_two_pi(7.0 * TAU + 0.5) - 0.5).abs() < 1e-14);
+        assert!((wrap_two_pi(-0.5) - (TAU - 0.5)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn errors_display_their_values() {
+        extern crate std;
+        use std::string::ToString;
+        let msg = OrbitError::TlePropagation {
+            error: TlePropagationError::NegativeSemiLatusRectum,
+            minutes_since_epoch: 25.0,
+        }
+        .to_string();
+        assert!(msg.contains("25") && msg.contains("NegativeSemiLatusRectum"), "{msg}");
+        let msg = OrbitError::NonFinite {
+            input: OrbitInput::Raan,
+            value: f64::NAN,
+        }
+        .to_string();
+        assert!(msg.contains("RAAN") && msg.contains("NaN"), "{msg}");
     }
 }
