@@ -490,7 +490,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn round_trip_near_the_apsides(e in 0.0f64..0.99, ecc in prop_oneof![
+        fn round_trip_near_the_apsides(e in prop_oneof![0.0f64..0.99, 0.98f64..0.999], ecc in prop_oneof![
             -1e-6f64..1e-6,
             (PI - 1e-6)..PI,
             -PI..(-PI + 1e-6),
