@@ -1,14 +1,14 @@
 //! Planet constants (the dissertation's Table 4.2) and the solar flux at the planet (1.41).
 //!
 //! Sources, cited per field below:
-//! * **[T4.2]** the dissertation's Table 4.2 (mean distance L, mean radius R, reflecting radius R̄, albedo A_α,
+//! * **\[T4.2\]** the dissertation's Table 4.2 (mean distance L, mean radius R, reflecting radius R̄, albedo A_α,
 //!   IR model type).
-//! * **[IAU15]** IAU 2015 Resolution B3 / IERS Conventions 2010, Table 1.1: GM of the Earth (3.986004418e14 m³/s²).
-//! * **[DE440]** Park et al. (2021), "The JPL Planetary and Lunar Ephemerides DE440 and DE441", AJ 161:105,
+//! * **\[IAU15\]** IAU 2015 Resolution B3 / IERS Conventions 2010, Table 1.1: GM of the Earth (3.986004418e14 m³/s²).
+//! * **\[DE440\]** Park et al. (2021), "The JPL Planetary and Lunar Ephemerides DE440 and DE441", AJ 161:105,
 //!   Table 8: GM of the Moon, Venus, Mars (system), Mercury.
-//! * **[Sim94]** Simon et al. (1994), "Numerical expressions for precession formulae and mean elements for the
+//! * **\[Sim94\]** Simon et al. (1994), "Numerical expressions for precession formulae and mean elements for the
 //!   Moon and the planets", A&A 282, 663: J2000 mean orbital eccentricity and longitude of perihelion ϖ.
-//! * **[IAU18]** Archinal et al. (2018), "Report of the IAU Working Group on Cartographic Coordinates and
+//! * **\[IAU18\]** Archinal et al. (2018), "Report of the IAU Working Group on Cartographic Coordinates and
 //!   Rotational Elements: 2015", Celest. Mech. Dyn. Astr. 130:22: obliquity of each body's equator to its orbit.
 //!
 //! The Moon is treated as the dissertation does: a "planet" on the Earth's heliocentric orbit (L = 1 AU), with the
@@ -46,23 +46,23 @@ pub enum Planet {
 /// Physical constants of one planet. Lengths in metres, angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanetConstants {
-    /// Gravitational parameter μ = GM (m³/s²). [IAU15]/[DE440]
+    /// Gravitational parameter μ = GM (m³/s²). \[IAU15\]/\[DE440\]
     pub mu_m3_s2: f64,
-    /// Mean radius R (m), used for orbit altitudes. [T4.2]
+    /// Mean radius R (m), used for orbit altitudes. \[T4.2\]
     pub mean_radius_m: f64,
-    /// Radius R̄ of the effectively reflecting surface (m), used in θ₀ and b₀. [T4.2]
+    /// Radius R̄ of the effectively reflecting surface (m), used in θ₀ and b₀. \[T4.2\]
     pub reflecting_radius_m: f64,
-    /// Spherical (Bond) albedo A_α used by default (dimensionless). [T4.2]; Earth: the lower end of its range.
+    /// Spherical (Bond) albedo A_α used by default (dimensionless). \[T4.2\]; Earth: the lower end of its range.
     pub albedo: f64,
-    /// Mean Sun–planet distance L (AU). [T4.2]
+    /// Mean Sun–planet distance L (AU). \[T4.2\]
     pub mean_distance_au: f64,
-    /// Eccentricity of the planet's heliocentric orbit. [Sim94]
+    /// Eccentricity of the planet's heliocentric orbit. \[Sim94\]
     pub orbit_eccentricity: f64,
-    /// Longitude of perihelion ϖ, measured in the ecliptic from the vernal equinox (rad). [Sim94]
+    /// Longitude of perihelion ϖ, measured in the ecliptic from the vernal equinox (rad). \[Sim94\]
     pub longitude_of_perihelion_rad: f64,
-    /// Obliquity ε_pl of the planet's equator to its orbit plane (rad). [IAU18]
+    /// Obliquity ε_pl of the planet's equator to its orbit plane (rad). \[IAU18\]
     pub obliquity_rad: f64,
-    /// The planet-IR model type (1.80–1.82). [T4.2]
+    /// The planet-IR model type (1.80–1.82). \[T4.2\]
     pub ir_model: IrModel,
 }
 
