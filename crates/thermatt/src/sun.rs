@@ -1,1 +1,0 @@
-//! The Sun direction (§1.4.1): the dissertation's equinox model and a dated almanac model.
