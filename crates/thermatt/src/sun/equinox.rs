@@ -426,6 +426,78 @@ mod tests {
         assert!(wrap_pi(phi - varpi - PI).abs() < 0.01 * DEG);
     }
 
+    /// The regime of one SPEC §7 reference case under a given Sun vector: (in shadow, specular γ_S > 60°).
+    fn regime(
+        hp_km: f64,
+        ha_km: f64,
+        raan_deg: f64,
+        inc_deg: f64,
+        argp_deg: f64,
+        u_deg: f64,
+        sun: &nalgebra::Vector3<f64>,
+    ) -> (bool, bool) {
+        let c = Planet::Earth.constants();
+        let (rp, ra) = (c.mean_radius_m + hp_km * 1e3, c.mean_radius_m + ha_km * 1e3);
+        let (a, e) = (0.5 * (rp + ra), (ra - rp) / (ra + rp)); // corrected (1.31)
+        let radius = a * (1.0 - e * e) / (1.0 + e * ((u_deg - argp_deg) * DEG).cos()); // corrected (1.39)
+        let b = crate::frames::equatorial_to_orbital(raan_deg * DEG, inc_deg * DEG, u_deg * DEG);
+        let r_hat: nalgebra::Vector3<f64> = b.row(1).transpose();
+        let gamma_s = crate::shadow::sun_zenith_angle(&r_hat, sun).unwrap();
+        let theta0 = crate::shadow::angular_radius(c.reflecting_radius_m, radius).unwrap();
+        (crate::shadow::in_shadow(gamma_s, theta0), gamma_s > 60.0 * DEG)
+    }
+
+    #[test]
+    fn corrected_sun_reproduces_the_reference_case_regimes() {
+        // SPEC §7 / issue 2: 2.2 is in shadow, all others lit; γ_S ≤ 60° in 1.x and 3.2; γ_S > 60° in 2.1, 2.3,
+        // 3.1, 3.3. The corrected model gives exactly this; the printed (1.45)+(1.49) — Δt from the autumnal
+        // equinox and Φ = π − (ϖ + ν), i.e. Φ_printed(Δt) = −Φ(Δt + Δt_autumn) — does not (it puts case 1 in
+        // shadow), which is the evidence for the correction.
+        let orbit = earth();
+        // Δt of the autumnal equinox (Φ = π), by bisection.
+        let (mut lo, mut hi) = (170.0, 200.0);
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if orbit.sun(mid).unwrap().ecliptic_longitude_rad < PI {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let autumn = 0.5 * (lo + hi);
+        let eps = Planet::Earth.constants().obliquity_rad;
+        let corrected = |dt: f64| orbit.sun(dt).unwrap().direction_eq;
+        let printed = |dt: f64| {
+            let phi = orbit.sun(dt + autumn).unwrap().ecliptic_longitude_rad;
+            super::super::direction_from_longitude(-phi, eps)
+        };
+        // (H_π, H_a, Ω, i, ω, u, Δt) and the expected (shadow, specular).
+        #[rustfmt::skip]
+        let cases: [(&str, [f64; 7], (bool, bool)); 7] = [
+            ("1.x", [500.0, 500.0, 30.0, 20.0, 0.0, 0.0, 0.0], (false, false)),
+            ("2.1", [400.0, 600.0, 40.0, 50.0, 60.0, 81.0, 0.0], (false, true)),
+            ("2.2", [400.0, 600.0, 40.0, 50.0, 60.0, 147.0, 0.0], (true, true)),
+            ("2.3", [400.0, 600.0, 40.0, 50.0, 60.0, 218.0, 0.0], (false, true)),
+            ("3.1", [350.0, 850.0, 0.0, 70.0, 90.0, 90.0, 150.0], (false, true)),
+            ("3.2", [350.0, 850.0, 0.0, 70.0, 90.0, 180.0, 150.0], (false, false)),
+            ("3.3", [350.0, 850.0, 0.0, 70.0, 90.0, 270.0, 150.0], (false, true)),
+        ];
+        let mut printed_mismatches = 0;
+        for (name, [hp, ha, raan, inc, argp, u, dt], expected) in cases {
+            let got = regime(hp, ha, raan, inc, argp, u, &corrected(dt));
+            assert_eq!(got, expected, "case {name}");
+            if regime(hp, ha, raan, inc, argp, u, &printed(dt)) != expected {
+                printed_mismatches += 1;
+            }
+        }
+        extern crate std;
+        std::println!("printed (1.45)+(1.49) contradicts {printed_mismatches} of 7 stated regimes");
+        assert!(
+            printed_mismatches >= 1,
+            "the printed form should contradict at least one stated regime"
+        );
+    }
+
     #[test]
     fn circular_orbit_is_uniform() {
         let orbit = EquinoxOrbit::new(0.0, 1.0, 0.4, 1.0, 360.0).unwrap();
