@@ -7,7 +7,7 @@
 
 use thermatt::nalgebra::Vector3;
 use thermatt::planet::Planet;
-use thermatt::sun::{sun_of_date, EquinoxOrbit, SunModel};
+use thermatt::sun::{days_since_march_equinox, march_equinox_jd_tt, sun_of_date, EquinoxOrbit, SunModel};
 
 const FIXTURE: &str = include_str!("../../../fixtures/sun/ephemeris.toml");
 
@@ -182,4 +182,35 @@ fn dissertation_model_tracks_the_date_model_from_the_real_equinox() {
     }
     println!("equinox model vs pyerfa: max {max_all:.4}° (1950–2100), {max_2000:.4}° (1990–2010), {checked} dates");
     assert!(checked >= 70, "{checked}");
+}
+
+#[test]
+fn rust_march_equinoxes_match_pyerfa() {
+    // λ moves 0.0411″/s; the model's longitude error at the 150 equinoxes is ≤ 2.7″ (a little above the 2.2″
+    // seen at the 80 sparse dates), i.e. ≤ 66 s of equinox time; allow 90 s.
+    let f = parse();
+    let mut worst = 0.0_f64;
+    for &(year, jd) in &f.march_equinoxes {
+        let ours = march_equinox_jd_tt(year).unwrap();
+        let diff_s = (ours - jd).abs() * 86_400.0;
+        assert!(diff_s <= 90.0, "{year}: {diff_s} s");
+        worst = worst.max(diff_s);
+    }
+    println!("March equinox instants vs pyerfa: max {worst:.1} s");
+    // Δt for the fixture dates, against the fixture's own equinox list (≤ 90 s as above). Dates within 0.01 d of
+    // an equinox are skipped: there the two models may put the date on different sides of it.
+    for c in &f.cases {
+        if f.march_equinoxes.iter().any(|(_, jd)| (jd - c.jd_tt).abs() < 0.01) {
+            continue;
+        }
+        let Some(&(_, jd_eq)) = f.march_equinoxes.iter().rev().find(|(_, jd)| *jd <= c.jd_tt) else {
+            continue;
+        };
+        let dt = days_since_march_equinox(c.jd_tt).unwrap();
+        assert!(
+            (dt - (c.jd_tt - jd_eq)).abs() * 86_400.0 <= 90.0,
+            "{}: Δt = {dt}",
+            c.label
+        );
+    }
 }

@@ -191,6 +191,85 @@ pub fn sun_of_date(jd_tt: f64) -> Result<SunGeometry, SunError> {
     })
 }
 
+/// Newton iterations allowed when solving λ(t) = 0 for the March equinox; from a guess within ±2 d the error
+/// falls below 1e-8 d in 3 iterations.
+const EQUINOX_MAX_ITERATIONS: u32 = 12;
+
+/// The instant (Julian date, TT) of the March equinox of `year` under this model: the root of the apparent
+/// longitude of date λ(t) = 0 (mean equinox of date, aberration included).
+///
+/// This is the crossing of the **mean** equinox, consistent with this module's frame. Published equinox times
+/// (almanacs, Meeus ch. 27) are crossings of the *true* equinox, nutation included; they differ from this by
+/// Δψ / (dλ/dt), up to ±7 min (e.g. 2000: 358 s later).
+///
+/// Against pyerfa's equinox instants for 1950–2099 (`fixtures/sun/`) this agrees within 65 s (λ moves 0.0411″/s,
+/// and the model's longitude error there is ≤ 2.7″).
+///
+/// # Errors
+/// [`SunError::DateOutOfRange`] if an iterate falls outside the model's accepted range (years 1800–2199 are
+/// inside); a failure to converge (not expected) is reported as [`SunError::NonFinite`] carrying the last iterate.
+pub fn march_equinox_jd_tt(year: i32) -> Result<f64, SunError> {
+    // First guess: 2000 Mar 20 07:35 TT (JD 2451623.816) advanced by whole tropical years.
+    let mut jd = 2_451_623.816 + super::equinox::EARTH_TROPICAL_YEAR_DAYS * f64::from(year - 2000);
+    // dλ/dt ≈ 360°/365.2422 d at the equinox (±3 % from the eccentricity; Newton tolerates it).
+    let rate = core::f64::consts::TAU / super::equinox::EARTH_TROPICAL_YEAR_DAYS;
+    for _ in 0..EQUINOX_MAX_ITERATIONS {
+        let lambda = sun_of_date(jd)?.ecliptic_longitude_rad;
+        let signed = if lambda > PI {
+            lambda - core::f64::consts::TAU
+        } else {
+            lambda
+        };
+        let step = signed / rate;
+        jd -= step;
+        if libm::fabs(step) < 1e-8 {
+            return Ok(jd);
+        }
+    }
+    Err(SunError::NonFinite {
+        quantity: "march_equinox_jd_tt",
+        value: jd,
+    })
+}
+
+/// Days Δt since the most recent March equinox at or before `jd_tt` — the time argument of the dissertation's
+/// equinox model ([`super::SunModel::Equinox`]) for a real date. Δt ∈ [0, ~365.25).
+///
+/// # Errors
+/// [`SunError::NonFinite`] for a non-finite date, [`SunError::DateOutOfRange`] outside the model's range (the
+/// equinox before the date must also be in range, so dates before 1800 March 20 are rejected).
+pub fn days_since_march_equinox(jd_tt: f64) -> Result<f64, SunError> {
+    if !jd_tt.is_finite() {
+        return Err(SunError::NonFinite {
+            quantity: "jd_tt",
+            value: jd_tt,
+        });
+    }
+    if !(DATE_MODEL_JD_TT_MIN..=DATE_MODEL_JD_TT_MAX).contains(&jd_tt) {
+        return Err(SunError::DateOutOfRange {
+            jd_tt,
+            min_jd_tt: DATE_MODEL_JD_TT_MIN,
+            max_jd_tt: DATE_MODEL_JD_TT_MAX,
+        });
+    }
+    // The year whose March equinox most recently passed, to ±1: equinoxes recur every tropical year from
+    // 2000 Mar 20.316 TT. The cast is in range (the date is within 1800–2200).
+    let approx_year = 2000.0 + libm::floor((jd_tt - 2_451_623.816) / super::equinox::EARTH_TROPICAL_YEAR_DAYS);
+    let year = approx_year as i32;
+    let mut equinox = march_equinox_jd_tt(year)?;
+    if equinox > jd_tt {
+        equinox = march_equinox_jd_tt(year - 1)?;
+    } else if jd_tt - equinox > 365.0 {
+        // Within a day of the next equinox, which may already have passed.
+        if let Ok(next) = march_equinox_jd_tt(year + 1) {
+            if next <= jd_tt {
+                equinox = next;
+            }
+        }
+    }
+    Ok(jd_tt - equinox)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -246,4 +325,50 @@ mod tests {
         assert!(matches!(sun_of_date(0.0), Err(SunError::DateOutOfRange { .. })));
         assert!(sun_of_date(DATE_MODEL_JD_TT_MIN).is_ok());
     }
+
+    #[test]
+    fn march_equinox_2000_and_range_edges() {
+        // The published 2000 March equinox is 07:35 UT (TT = UT + 64 s). That is the *true*-equinox crossing
+        // (nutation included); this model's crossing is the *mean* equinox's. Nutation in longitude then was
+        // Δψ = −14.72″ (IAU 2000A), so the mean crossing comes 14.72″ / 0.04107″ s⁻¹ = 358 s earlier. Tolerance:
+        // the published minute's rounding (±30 s) plus the model's ≤ 66 s, i.e. 1.6 min.
+        let jd = march_equinox_jd_tt(2000).unwrap();
+        let expected = 2_451_623.5 + (7.0 * 3600.0 + 35.0 * 60.0 + 64.0 - 358.0) / 86_400.0;
+        assert!((jd - expected).abs() * 1440.0 < 1.6, "{jd} vs {expected}");
+        assert!(march_equinox_jd_tt(1800).is_ok());
+        assert!(march_equinox_jd_tt(2199).is_ok());
+        assert!(matches!(
+            march_equinox_jd_tt(1700),
+            Err(SunError::DateOutOfRange { .. })
+        ));
+        assert!(matches!(
+            march_equinox_jd_tt(2300),
+            Err(SunError::DateOutOfRange { .. })
+        ));
+    }
+
+    #[test]
+    fn days_since_march_equinox_wraps_at_the_equinox() {
+        let eq = march_equinox_jd_tt(2026).unwrap();
+        let just_after = days_since_march_equinox(eq + 1e-3).unwrap();
+        assert!((just_after - 1e-3).abs() < 1e-6, "{just_after}");
+        let just_before = days_since_march_equinox(eq - 1e-3).unwrap();
+        // The previous equinox was one tropical year earlier, to within the ±~15 min year-to-year scatter.
+        assert!(
+            (just_before - (EARTH_TROPICAL_YEAR - 1e-3)).abs() < 0.02,
+            "{just_before}"
+        );
+        // Before 1800 March 20 the previous equinox is outside the model's range.
+        assert!(matches!(
+            days_since_march_equinox(DATE_MODEL_JD_TT_MIN + 10.0),
+            Err(SunError::DateOutOfRange { .. })
+        ));
+        assert!(days_since_march_equinox(DATE_MODEL_JD_TT_MAX).is_ok());
+        assert!(matches!(
+            days_since_march_equinox(f64::NAN),
+            Err(SunError::NonFinite { .. })
+        ));
+    }
+
+    const EARTH_TROPICAL_YEAR: f64 = super::super::equinox::EARTH_TROPICAL_YEAR_DAYS;
 }

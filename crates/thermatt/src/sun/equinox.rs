@@ -50,8 +50,8 @@ use core::f64::consts::{PI, TAU};
 use super::{direction_from_longitude, wrap_two_pi, SunError, SunGeometry};
 use crate::planet::Planet;
 
-/// The mean tropical year at J2000.0 (days): 365.2421896698 d, Laskar (1986), A&A 157, 59, Table 9 (the
-/// constant term of the tropical-year polynomial).
+/// The mean tropical year at J2000.0 (days): 365.2421896698 d, Laskar (1986), A&A 157, 59 (the constant
+/// term of his tropical-year polynomial).
 pub const EARTH_TROPICAL_YEAR_DAYS: f64 = 365.242_189_669_8;
 
 /// Sidereal orbital periods (days), NASA GSFC Planetary Fact Sheets (D. R. Williams), "sidereal orbit period".

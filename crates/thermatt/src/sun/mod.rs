@@ -14,11 +14,11 @@
 //!
 //! The almanac model gives the *apparent* direction (light-time and annual aberration included, −20.5″ in
 //! longitude) referred to the **mean equator and mean equinox of date**: precession is applied, nutation is not.
-//! This is the frame of the SGP4 propagator's TEME output up to the equation of the equinoxes: TEME's X axis
-//! points to the *true* equinox's projection on the true equator, so the two differ by a rotation about Z by
-//! Δψ cos ε (at most ≈ 17.2″ · 0.917 ≈ 16″ < 0.005°) plus the tilt of the true equator against the mean one
-//! (Δε ≤ 9.2″). An SGP4 radius vector and this Sun vector can therefore be combined directly for the shadow test
-//! and the flux geometry; the residual frame error is well below the model's other errors.
+//! This is the frame of the SGP4 propagator's TEME output up to the equation of the equinoxes. TEME is the true
+//! equator of date with the X axis rotated back by the equation of the equinoxes (≈ Δψ cos ε), so TEME and the mean
+//! equator and equinox of date differ by the nutation rotation less that Z rotation: a small tilt with components
+//! Δψ sin ε and Δε, at most 10″ (0.003°) over 1950–2100 (evaluated with ERFA's `num06a` and `ee06a`). An SGP4
+//! radius vector and this Sun vector can therefore be combined directly for the shadow test and the flux geometry.
 //!
 //! ## Solar flux
 //!
@@ -35,7 +35,9 @@ use crate::planet::{self, Planet};
 pub mod almanac;
 pub mod equinox;
 
-pub use almanac::{sun_of_date, DATE_MODEL_JD_TT_MAX, DATE_MODEL_JD_TT_MIN, J2000_JD_TT};
+pub use almanac::{
+    days_since_march_equinox, march_equinox_jd_tt, sun_of_date, DATE_MODEL_JD_TT_MAX, DATE_MODEL_JD_TT_MIN, J2000_JD_TT,
+};
 pub use equinox::EquinoxOrbit;
 
 /// Errors of the Sun models.
