@@ -14,11 +14,11 @@
 //!
 //! The almanac model gives the *apparent* direction (light-time and annual aberration included, −20.5″ in
 //! longitude) referred to the **mean equator and mean equinox of date**: precession is applied, nutation is not.
-//! This is the frame of the SGP4 propagator's TEME output up to the equation of the equinoxes. TEME is the true
-//! equator of date with the X axis rotated back by the equation of the equinoxes (≈ Δψ cos ε), so TEME and the mean
-//! equator and equinox of date differ by the nutation rotation less that Z rotation: a small tilt with components
-//! Δψ sin ε and Δε, at most 10″ (0.003°) over 1950–2100 (evaluated with ERFA's `num06a` and `ee06a`). An SGP4
-//! radius vector and this Sun vector can therefore be combined directly for the shadow test and the flux geometry.
+//! SGP4's output frame TEME is nearly the same: it is the true equator of date with its X axis rotated back from
+//! the true equinox by the equation of the equinoxes (≈ Δψ cos ε), so TEME and the mean equator and equinox of
+//! date differ only by the nutation rotation less that Z rotation — a small tilt with components Δψ sin ε and Δε,
+//! at most 10″ (0.003°) over 1950–2100 (evaluated with ERFA's `num06a` and `ee06a`). An SGP4 radius vector and
+//! this Sun vector can therefore be combined directly for the shadow test and the flux geometry.
 //!
 //! ## Solar flux
 //!
