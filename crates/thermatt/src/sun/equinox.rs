@@ -59,10 +59,6 @@ const VENUS_SIDEREAL_PERIOD_DAYS: f64 = 224.701;
 const MARS_SIDEREAL_PERIOD_DAYS: f64 = 686.980;
 const MERCURY_SIDEREAL_PERIOD_DAYS: f64 = 87.969;
 
-/// Newton iterations allowed for Kepler's equation. From the starting guess used, e ≤ 0.99 converges to 1e-15
-/// rad in under 10 iterations; the bound only guards against pathological input.
-const KEPLER_MAX_ITERATIONS: u32 = 50;
-
 /// A planet's heliocentric two-body orbit, as the equinox model needs it.
 ///
 /// [`EquinoxOrbit::for_planet`] fills it from [`crate::planet::PlanetConstants`]; [`EquinoxOrbit::new`] accepts
@@ -209,56 +205,21 @@ impl EquinoxOrbit {
     }
 }
 
-/// E from ν: tan(E/2) = √((1−e)/(1+e)) tan(ν/2) (1.36), in the quadrant-safe atan2 form.
-fn eccentric_from_true(nu: f64, e: f64) -> f64 {
-    let half = 0.5 * nu;
-    2.0 * libm::atan2(
-        libm::sqrt(1.0 - e) * libm::sin(half),
-        libm::sqrt(1.0 + e) * libm::cos(half),
-    )
-}
+// The anomaly conversions (1.36)–(1.37) are the orbit module's; the planet's heliocentric orbit is a Kepler orbit
+// like the spacecraft's.
+use crate::orbit::kepler::{eccentric_from_true, true_from_eccentric};
 
-/// ν from E: tan(ν/2) = √((1+e)/(1−e)) tan(E/2), in the quadrant-safe atan2 form.
-fn true_from_eccentric(ecc_anomaly: f64, e: f64) -> f64 {
-    let half = 0.5 * ecc_anomaly;
-    2.0 * libm::atan2(
-        libm::sqrt(1.0 + e) * libm::sin(half),
-        libm::sqrt(1.0 - e) * libm::cos(half),
-    )
-}
-
-/// Solves Kepler's equation M = E − e sin E for E (rad), for 0 ≤ e < 1, by Newton's method from Danby's
-/// starting value E₀ = M + 0.85 e sgn(sin M) (Danby, "Fundamentals of Celestial Mechanics", 2nd ed., §6.6).
-///
-/// M is reduced to (−π, π] first; the result is the E of that reduced M. This is a private duplicate of the
-/// orbit module's solver (kept here so that `sun` does not depend on `orbit`); the two should be unified.
+/// Solves Kepler's equation M = E − e sin E for E (rad) with the orbit module's bounded solver, after reducing M
+/// to (−π, π]; the result is the E of that reduced M.
 fn solve_kepler(mean_anomaly_rad: f64, e: f64) -> Result<f64, SunError> {
-    // Reduce M to (−π, π].
     let mut m = wrap_two_pi(mean_anomaly_rad);
     if m > PI {
         m -= TAU;
     }
-    let sign = if m < 0.0 { -1.0 } else { 1.0 };
-    let mut ecc = m + 0.85 * e * sign; // E₀
-    for _ in 0..KEPLER_MAX_ITERATIONS {
-        let f = ecc - e * libm::sin(ecc) - m; // f(E) = E − e sin E − M
-        let fp = 1.0 - e * libm::cos(ecc); // f′(E) = 1 − e cos E ≥ 1 − e > 0
-        let step = f / fp;
-        ecc -= step;
-        if libm::fabs(step) <= 1e-15 * (1.0 + libm::fabs(ecc)) {
-            return Ok(ecc);
-        }
-    }
-    // Newton can end in a 1-ulp limit cycle; accept it if the residual is at rounding level.
-    let residual = ecc - e * libm::sin(ecc) - m;
-    if libm::fabs(residual) <= 1e-14 {
-        Ok(ecc)
-    } else {
-        Err(SunError::KeplerNoConvergence {
-            mean_anomaly_rad: m,
-            eccentricity: e,
-        })
-    }
+    crate::orbit::kepler::eccentric_anomaly(m, e).map_err(|_| SunError::KeplerNoConvergence {
+        mean_anomaly_rad: m,
+        eccentricity: e,
+    })
 }
 
 #[cfg(test)]
