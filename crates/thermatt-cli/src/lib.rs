@@ -1,1 +1,7 @@
-//! Library side of the `thermatt` ground tool: scenario files and command implementations.
+//! Library side of the `thermatt` ground tool: the scenario file format and the command implementations.
+//!
+//! The binary (`src/main.rs`) only dispatches; `host-tests` use this library to load fixtures the same way the
+//! CLI does.
+
+pub mod commands;
+pub mod scenario;

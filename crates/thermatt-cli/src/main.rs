@@ -1,2 +1,35 @@
-//! The `thermatt` ground tool.
-fn main() {}
+//! `thermatt`: ground tool for attitude determination from external heat fluxes.
+//!
+//! Run `thermatt --help` for the commands; the README describes the scenario format.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+use thermatt_cli::commands;
+
+/// Attitude determination from the external heat fluxes absorbed by plate sensors.
+#[derive(Debug, Parser)]
+#[command(name = "thermatt", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Orbit, Sun and shadow geometry of one epoch.
+    Geometry(commands::geometry::GeometryArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Geometry(a) => commands::geometry::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("thermatt: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

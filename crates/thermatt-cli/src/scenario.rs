@@ -139,16 +139,166 @@ impl std::error::Error for ScenarioError {}
 impl Scenario {
     /// Reads and parses a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ScenarioError::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
         Self::parse(&text).map_err(|e| match e {
-            ScenarioError::Parse { message, .. } => ScenarioError::Parse { path: path.display().to_string(), message },
+            ScenarioError::Parse { message, .. } => ScenarioError::Parse {
+                path: path.display().to_string(),
+                message,
+            },
             other => other,
         })
     }
 
     /// Parses scenario text.
     pub fn parse(text: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse { path: "<scenario>".into(), message: e.to_string() })
+        toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: "<scenario>".into(),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// The epoch of a scenario, resolved into core types.
+#[derive(Debug, Clone, Copy)]
+pub struct ResolvedEpoch {
+    /// The planet.
+    pub planet: thermatt::planet::Planet,
+    /// The orbit state at the epoch.
+    pub orbit: thermatt::orbit::OrbitState,
+    /// The Sun geometry at the epoch.
+    pub sun: thermatt::sun::SunGeometry,
+    /// The joined epoch geometry.
+    pub geometry: thermatt::epoch::EpochGeometry,
+    /// The UTC epoch, when the scenario gives one.
+    pub utc: Option<thermatt::time::UtcEpoch>,
+}
+
+fn invalid(message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        message: message.into(),
+    }
+}
+
+fn required(value: Option<f64>, key: &str) -> Result<f64, ScenarioError> {
+    value.ok_or_else(|| invalid(format!("[orbit] {key} is required for Keplerian elements")))
+}
+
+impl Scenario {
+    /// The planet (default Earth).
+    pub fn planet(&self) -> Result<thermatt::planet::Planet, ScenarioError> {
+        match &self.planet {
+            None => Ok(thermatt::planet::Planet::Earth),
+            Some(name) => thermatt::planet::Planet::parse(name).map_err(|e| invalid(e.to_string())),
+        }
+    }
+
+    /// The solar constant S₀ (W/m²), default 1398 W/m².
+    pub fn solar_constant_w_m2(&self) -> Result<f64, ScenarioError> {
+        let s0 = self
+            .solar_constant_w_m2
+            .unwrap_or(thermatt::planet::SOLAR_CONSTANT_DISSERTATION_W_M2);
+        if !(s0.is_finite() && s0 > 0.0) {
+            return Err(invalid(format!(
+                "solar_constant_w_m2 = {s0} must be positive and finite"
+            )));
+        }
+        Ok(s0)
+    }
+
+    /// Resolves the orbit, the Sun and the epoch geometry.
+    ///
+    /// The dissertation's Sun model (`days_since_vernal_equinox`) uses the mean distance for S = S₀/L² (1.41); a
+    /// UTC date uses the instantaneous Sun–Earth distance.
+    pub fn resolve_epoch(&self) -> Result<ResolvedEpoch, ScenarioError> {
+        use thermatt::orbit::{KeplerOrbit, OrbitElements, TleOrbit};
+        use thermatt::sun::{FluxDistance, SunModel};
+        let planet = self.planet()?;
+        let constants = planet.constants();
+        let utc = match &self.sun.utc {
+            Some(text) => Some(
+                thermatt::time::UtcEpoch::parse_iso8601(text)
+                    .map_err(|e| invalid(format!("[sun] utc = \"{text}\": {e}")))?,
+            ),
+            None => None,
+        };
+        let (sun_model, flux_distance) = match (self.sun.days_since_vernal_equinox, utc) {
+            (Some(_), Some(_)) => {
+                return Err(invalid("[sun] give either days_since_vernal_equinox or utc, not both"));
+            }
+            (Some(dt), None) => (
+                SunModel::Equinox {
+                    days_since_vernal_equinox: dt,
+                },
+                FluxDistance::Mean,
+            ),
+            (None, Some(epoch)) => (
+                SunModel::Dated {
+                    jd_tt: epoch.julian_date_tt(),
+                },
+                FluxDistance::Instantaneous,
+            ),
+            (None, None) => return Err(invalid("[sun] needs days_since_vernal_equinox or utc")),
+        };
+        let sun = sun_model.geometry(planet).map_err(|e| invalid(format!("[sun]: {e}")))?;
+
+        let o = &self.orbit;
+        let orbit = if let Some([line1, line2]) = &o.tle {
+            let keplerian = [
+                o.perigee_altitude_km,
+                o.apogee_altitude_km,
+                o.raan_deg,
+                o.inclination_deg,
+            ];
+            if keplerian.iter().any(Option::is_some) || o.arg_latitude_deg.is_some() {
+                return Err(invalid("[orbit] give either tle or Keplerian elements, not both"));
+            }
+            let Some(epoch) = utc else {
+                return Err(invalid("[orbit] tle needs [sun] utc = \"...\" to fix the epoch"));
+            };
+            let tle = TleOrbit::from_lines_for_planet(line1.as_bytes(), line2.as_bytes(), planet)
+                .map_err(|e| invalid(format!("[orbit] tle: {e}")))?;
+            tle.state_at(&epoch)
+                .map_err(|e| invalid(format!("[orbit] tle at {epoch}: {e}")))?
+        } else {
+            let hp = required(o.perigee_altitude_km, "perigee_altitude_km")?;
+            let ha = required(o.apogee_altitude_km, "apogee_altitude_km")?;
+            let raan = required(o.raan_deg, "raan_deg")?;
+            let inc = required(o.inclination_deg, "inclination_deg")?;
+            let argp = if hp == ha {
+                o.arg_perigee_deg.unwrap_or(0.0)
+            } else {
+                required(o.arg_perigee_deg, "arg_perigee_deg")?
+            };
+            let kepler = KeplerOrbit::new(OrbitElements::from_km_deg(hp, ha, raan, inc, argp), &constants)
+                .map_err(|e| invalid(format!("[orbit]: {e}")))?;
+            match (o.arg_latitude_deg, o.seconds_since_ascending_node) {
+                (Some(u), None) => kepler.state_at_arg_latitude(u.to_radians()),
+                (None, Some(t)) => kepler.state_at_time_since_node(t),
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        "[orbit] give either arg_latitude_deg or seconds_since_ascending_node",
+                    ))
+                }
+                (None, None) => {
+                    return Err(invalid(
+                        "[orbit] needs arg_latitude_deg or seconds_since_ascending_node",
+                    ))
+                }
+            }
+            .map_err(|e| invalid(format!("[orbit]: {e}")))?
+        };
+        let geometry =
+            thermatt::epoch::EpochGeometry::new(planet, &orbit, &sun, self.solar_constant_w_m2()?, flux_distance)
+                .map_err(|e| invalid(e.to_string()))?;
+        Ok(ResolvedEpoch {
+            planet,
+            orbit,
+            sun,
+            geometry,
+            utc,
+        })
     }
 }

@@ -21,6 +21,8 @@
 //! | [`sun`] | the Sun direction: the dissertation's equinox model and a dated almanac model |
 //! | [`planet`] | planet constants (Table 4.2) and their sources |
 //! | [`shadow`] | the cylindrical-umbra shadow test (1.79) |
+//! | [`epoch`] | one epoch's attitude-independent geometry: B, r̂, Ŝ, γ_S, θ₀, shadow, S |
+//! | [`attitude`] | the least-squares problem (3.5), the conjugate-direction descent and random restarts |
 //!
 //! ## Units and conventions
 //!
@@ -37,6 +39,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod attitude;
+pub mod epoch;
 pub mod frames;
 pub mod orbit;
 pub mod planet;
