@@ -30,6 +30,8 @@
 //! See [`frames`] for the frame and quaternion conventions.
 #![no_std]
 #![cfg_attr(docsrs, feature(doc_cfg))]
+// Keep no_std honest.
+#![warn(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
 // Input can reach every library path, so these are errors in CI (`-D warnings`); tests may unwrap.
 #![cfg_attr(
     not(test),
