@@ -36,6 +36,7 @@
 // `!(x <= limit)` is the NaN-rejecting comparison this crate relies on; keep it readable as written.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod flux;
 pub mod frames;
 pub mod orbit;
 pub mod planet;
