@@ -340,26 +340,34 @@ fn bad_epochs_are_typed_errors() {
 /// every kink function below is O(1)-Lipschitz in N, so any band ≫ h suffices; 1e-4 is 100 h.
 const KINK_BAND: f64 = 1e-4;
 
-/// The distance of `n` (orbital frame) from the nearest kink of the model at this epoch.
+/// The distance of `n` (orbital frame) from the nearest kink of the model at this epoch, counting only the kinks
+/// of terms that are active at this epoch.
 fn kink_distance(ctx: &EpochContext<f64>, n: &Vector3<f64>) -> f64 {
     let mut d = f64::INFINITY;
-    if !ctx.in_shadow() {
+    let shadow = ctx.in_shadow();
+    if !shadow {
         d = d.min(n.dot(&ctx.sun_orbital()).abs());
     }
     let st = ctx.diffuse.sin_t0;
     let c = -n.y;
     d = d.min((c - st).abs()).min((c + st).abs());
-    // The raw (unclamped) diffuse φ₂, for its clamp at 0.
-    let (p1, _, _) = phi1(c, st, ctx.diffuse.cos_t0);
-    let (f3s, _) = f3_star(c, st, ctx.diffuse.theta0, ctx.diffuse.f3);
-    let s = ctx.sun_orbital();
-    let raw = ctx.diffuse.f2_over_sin2 * s.y * p1 + f3s * (n.x * s.x + n.z * s.z);
-    d = d.min(raw.abs());
+    let visible = c > -st;
+    let phi2_used = ctx.ir_c2 != 0.0 || !shadow;
+    if visible && phi2_used {
+        match ctx.albedo_model() {
+            AlbedoModel::Dissertation => {
+                // The raw (unclamped) diffuse φ₂, for its clamp at 0.
+                let (p1, _, _) = phi1(c, st, ctx.diffuse.cos_t0);
+                let (f3s, _) = f3_star(c, st, ctx.diffuse.theta0, ctx.diffuse.f3);
+                let s = ctx.sun_orbital();
+                let raw = ctx.diffuse.f2_over_sin2 * s.y * p1 + f3s * (n.x * s.x + n.z * s.z);
+                d = d.min(raw.abs());
+            }
+            AlbedoModel::Quadrature => d = d.min(ctx.quadrature().kink_distance(n)),
+        }
+    }
     if let Reflection::Specular { glint, .. } = ctx.reflection() {
         d = d.min(n.dot(glint).abs());
-    }
-    if ctx.albedo_model() == AlbedoModel::Quadrature {
-        d = d.min(ctx.quadrature().kink_distance(n));
     }
     d
 }
@@ -436,10 +444,10 @@ proptest! {
         }
     }
 
-    /// f32 analytic gradient against the f64 central difference: |g₃₂ − fd₆₄| ≤ 2e-5 (|g| + S). The f32 chain
-    /// (A, its partials, N, ~30 operations of the models, the epoch constants rounded to f32) accumulates a few
-    /// hundred ulps of f32 (ε = 1.2e-7) relative to S; the band is 1e-3 because f32 rounding of N (~1e-7) and of
-    /// the stored constants can move a branch decision by that much less than f64 would.
+    /// f32 analytic gradient against the f64 central difference: |g₃₂ − fd₆₄| ≤ 5e-6 (|g| + S), about 40 ulps of
+    /// f32 (ε = 1.2e-7): the chain (A and its partials, N, ~30 operations of the models, the epoch constants
+    /// rounded to f32) is well conditioned, and the measured worst is 1.7e-7 (`gradient_error_statistics`). The
+    /// band is 1e-3 because f32 rounding of N (~1e-7) and of the stored constants must not flip a branch.
     #[test]
     fn gradient_f32_matches_f64_central_differences(
         sun in unit_vec(), n_c in unit_vec(), att in attitude(), h in altitude(), model in 0u8..2, ir in 0u8..3,
@@ -455,7 +463,7 @@ proptest! {
         let fd = central_difference(&ctx64, &plate64, att, 1e-6);
         for (g, f) in s32.gradient_w_m2_per_rad.iter().zip(fd) {
             let g = f64::from(*g);
-            prop_assert!((g - f).abs() <= 2e-5 * (g.abs() + S0), "f32 {:?} vs fd {:?}", s32.gradient_w_m2_per_rad, fd);
+            prop_assert!((g - f).abs() <= 5e-6 * (g.abs() + S0), "f32 {:?} vs fd {:?}", s32.gradient_w_m2_per_rad, fd);
         }
         prop_assert!((f64::from(s32.absorbed_w_m2) - s64.absorbed_w_m2).abs() <= 2e-5 * S0);
     }
@@ -508,4 +516,50 @@ fn jacobian_form_agrees_with_samples() {
     }
     // Silence unused-import lints for convert in some cfgs.
     let _: f64 = convert(1.0);
+}
+
+#[test]
+fn gradient_error_statistics() {
+    // The same comparison as the property tests over a fixed sample, to report the measured worst errors and
+    // the fraction of samples inside the kink band.
+    let mut rng = Rng(11);
+    let (mut worst64, mut worst32, mut excluded, total) = (0.0f64, 0.0f64, 0usize, 2000usize);
+    for i in 0..total {
+        let env = environment((i % 2) as u8, (i % 3) as u8);
+        let h = (300e3f64.ln() + (36000e3f64.ln() - 300e3f64.ln()) * rng.next()).exp();
+        let sun = rng.unit();
+        let n_c = rng.unit();
+        let att = [
+            PI * (rng.next() - 0.5),
+            PI * (2.0 * rng.next() - 1.0),
+            PI * (2.0 * rng.next() - 1.0),
+        ];
+        let ctx = ctx_at::<f64>(&env, sun, h);
+        let ctx32 = ctx_at::<f32>(&env, sun, h);
+        let plate = Plate::new(n_c, 0.96, 0.92).unwrap();
+        let plate32 = Plate::new(n_c.map(|v| v as f32), 0.96f32, 0.92).unwrap();
+        let s = absorbed_one(&ctx, &plate, att);
+        let kd = kink_distance(&ctx, &s.normal_orbital);
+        if kd <= KINK_BAND {
+            excluded += 1;
+            continue;
+        }
+        let fd = central_difference(&ctx, &plate, att, 1e-6);
+        for (g, f) in s.gradient_w_m2_per_rad.iter().zip(fd) {
+            worst64 = worst64.max((g - f).abs() / (g.abs() + S0));
+        }
+        if kd > 1e-3 {
+            let s32 = absorbed_one(&ctx32, &plate32, att.map(|v| v as f32));
+            for (g, f) in s32.gradient_w_m2_per_rad.iter().zip(fd) {
+                let g = f64::from(*g);
+                worst32 = worst32.max((g - f).abs() / (g.abs() + S0));
+            }
+        }
+    }
+    std::println!(
+        "gradient vs central differences: f64 worst {worst64:.2e}, f32 worst {worst32:.2e} (of |g| + S); \
+         {excluded}/{total} samples inside the 1e-4 kink band"
+    );
+    assert!(worst64 < 1e-6 && worst32 < 5e-6);
+    assert!(excluded < total / 20, "kink band excludes too much: {excluded}");
 }
