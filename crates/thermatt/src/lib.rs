@@ -42,6 +42,7 @@
 
 pub mod attitude;
 pub mod epoch;
+pub mod flux;
 pub mod frames;
 pub mod orbit;
 pub mod planet;
