@@ -51,3 +51,25 @@ pub fn expected_bool(scenario: &Scenario, key: &str) -> bool {
         .and_then(|v| v.as_bool())
         .unwrap_or_else(|| panic!("[expected] {key} missing"))
 }
+
+/// The published starting points of a case, `[expected] starts_deg`, as (pitch, yaw, roll) in degrees.
+pub fn expected_starts_deg(scenario: &Scenario) -> Vec<[f64; 3]> {
+    let starts = scenario
+        .expected
+        .as_ref()
+        .and_then(|t| t.get("starts_deg"))
+        .and_then(|v| v.as_array())
+        .unwrap_or_else(|| panic!("[expected] starts_deg missing"));
+    starts
+        .iter()
+        .map(|s| {
+            let a = s.as_array().expect("start is an array");
+            let f = |i: usize| {
+                a[i].as_float()
+                    .or_else(|| a[i].as_integer().map(|x| x as f64))
+                    .expect("number")
+            };
+            [f(0), f(1), f(2)]
+        })
+        .collect()
+}

@@ -302,3 +302,89 @@ impl Scenario {
         })
     }
 }
+
+/// A named sensor with its plate model.
+#[derive(Debug, Clone)]
+pub struct NamedPlate<T> {
+    /// The sensor's label.
+    pub name: String,
+    /// The plate.
+    pub plate: thermatt::flux::Plate<T>,
+}
+
+impl Scenario {
+    /// The sensors: the preset (`sensors = "cubesat-6"`) followed by any `[[sensor]]` tables, in order.
+    pub fn plates<T: thermatt::nalgebra::RealField + Copy>(&self) -> Result<Vec<NamedPlate<T>>, ScenarioError> {
+        use thermatt::flux::Plate;
+        use thermatt::nalgebra::{convert, Vector3};
+        let mut out = Vec::new();
+        match self.sensors.as_deref() {
+            None => {}
+            Some("cubesat-6") => {
+                let names = ["+X", "+Y", "+Z", "-X", "-Y", "-Z"];
+                for (name, plate) in names.iter().zip(thermatt::flux::cubesat6::<T>()) {
+                    out.push(NamedPlate {
+                        name: (*name).to_string(),
+                        plate,
+                    });
+                }
+            }
+            Some(other) => {
+                return Err(invalid(format!(
+                    "sensors = \"{other}\": unknown preset (known: cubesat-6)"
+                )))
+            }
+        }
+        for (i, s) in self.sensor.iter().enumerate() {
+            let name = s.name.clone().unwrap_or_else(|| format!("sensor {}", i + 1));
+            let a: T = convert(s.absorptivity);
+            let e: T = convert(s.emissivity);
+            let plate = match (s.direction_angles_deg, s.normal) {
+                (Some([al, be, ga]), None) => {
+                    Plate::from_direction_angles_deg(convert(al), convert(be), convert(ga), a, e)
+                }
+                (None, Some([x, y, z])) => Plate::new(Vector3::new(convert(x), convert(y), convert(z)), a, e),
+                _ => {
+                    return Err(invalid(format!(
+                        "[[sensor]] \"{name}\": give exactly one of direction_angles_deg or normal"
+                    )))
+                }
+            }
+            .map_err(|err| invalid(format!("[[sensor]] \"{name}\": {err}")))?;
+            out.push(NamedPlate { name, plate });
+        }
+        if out.is_empty() {
+            return Err(invalid(
+                "no sensors: set sensors = \"cubesat-6\" or add [[sensor]] tables",
+            ));
+        }
+        Ok(out)
+    }
+
+    /// The `[attitude]` table as an attitude, if present.
+    pub fn attitude<T: thermatt::nalgebra::RealField + Copy>(
+        &self,
+    ) -> Result<Option<thermatt::frames::Attitude<T>>, ScenarioError> {
+        use thermatt::nalgebra::convert;
+        self.attitude
+            .map(|a| {
+                thermatt::frames::Attitude::from_degrees(convert(a.pitch_deg), convert(a.yaw_deg), convert(a.roll_deg))
+                    .map_err(|e| invalid(format!("[attitude]: {e}")))
+            })
+            .transpose()
+    }
+}
+
+impl ResolvedEpoch {
+    /// The flux models' per-epoch context in precision `T`, with the chosen albedo model.
+    pub fn flux_context<T: thermatt::nalgebra::RealField + Copy>(
+        &self,
+        albedo_model: thermatt::flux::AlbedoModel,
+    ) -> Result<thermatt::flux::EpochContext<T>, ScenarioError> {
+        let g = &self.geometry;
+        let env = thermatt::flux::FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
+            .with_albedo_model(albedo_model);
+        thermatt::flux::EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)
+            .map_err(|e| invalid(format!("flux context: {e}")))
+    }
+}

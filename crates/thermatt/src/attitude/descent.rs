@@ -15,7 +15,9 @@
 //! lowers J. When D is singular or indefinite (Cholesky fails), or the vector step does not lower J, the descent
 //! falls back to a Levenberg–Marquardt step (GᵀG + μ·diag(GᵀG) + μ·τ·I) δ = Gᵀ r with μ growing tenfold from 1e-3
 //! up to [`MAX_DAMPING_TRIES`] times, and then to a gradient step with backtracking (at most
-//! [`MAX_BACKTRACKS`] halvings). If none lowers J the descent stops with [`StopReason::Singular`]. After a fall-back
+//! [`MAX_BACKTRACKS`] halvings), and last to coordinate probes of ±0.1 … ±1e-6 rad along each free angle, which
+//! step off a kink of the piecewise model where the one-sided gradient misleads. If none lowers J the descent stops
+//! with [`StopReason::Singular`]. After a fall-back
 //! the conjugate direction restarts from the gradient. Every loop is bounded.
 
 use super::problem::{Evaluation, FluxModel, Problem};
@@ -27,17 +29,23 @@ use nalgebra::{convert, Matrix3, RealField, Vector3};
 pub const MAX_DAMPING_TRIES: usize = 8;
 /// The most step halvings of the gradient fall-back in one iteration.
 pub const MAX_BACKTRACKS: usize = 40;
+/// The first coordinate-probe step (rad), 0.1 rad ≈ 5.7°.
+pub const PROBE_FIRST_RAD: f64 = 0.1;
+/// Probe scales tried, each a tenth of the previous: 0.1 rad down to 1e-6 rad.
+pub const PROBE_SCALES: usize = 6;
 
 /// Why a descent stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopReason {
     /// |∇J| ≤ ε_e (3.79).
     GradientSmall,
-    /// Every angle moved by at most ε_r in the last step (3.80).
+    /// Every angle moved by at most ε_r in the last step (3.80), or no representable step lowers J any more
+    /// (a minimum to rounding).
     AnglesStuck,
     /// The iteration bound was reached.
     MaxIterations,
-    /// No step (vector, damped or gradient) lowered J: D was singular or the model is flat here.
+    /// D was singular or indefinite and no fall-back step (damped, gradient, probe) lowered J: the model is flat
+    /// here or the sensors cannot see this rotation.
     Singular,
 }
 
@@ -50,6 +58,8 @@ pub enum StepKind {
     Damped,
     /// A backtracking gradient step (fall-back).
     Gradient,
+    /// A coordinate probe off a kink (last fall-back).
+    Probe,
 }
 
 /// Settings of one descent.
@@ -65,6 +75,8 @@ pub struct DescentConfig<T> {
     pub reset_every: usize,
     /// Which of (ϑ, ψ, γ) are free; a held angle keeps its starting value.
     pub free: [bool; 3],
+    /// Take every finite vector step, as the dissertation does, instead of only those that lower J.
+    pub faithful_steps: bool,
 }
 
 impl<T: RealField + Copy> Default for DescentConfig<T> {
@@ -77,6 +89,7 @@ impl<T: RealField + Copy> Default for DescentConfig<T> {
             max_iterations: 100,
             reset_every: 6,
             free: [true; 3],
+            faithful_steps: false,
         }
     }
 }
@@ -207,11 +220,12 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
 
         // 1. The vector step.
         let mut accepted: Option<Accepted<T>> = None;
-        if let Some(step) = vector_step(&ev, &p, free) {
+        let vector = vector_step(&ev, &p, free);
+        if let Some(step) = vector {
             let trial = moved(&x, &step)?;
             evaluations += 1;
             if let Ok(te) = problem.evaluate(&trial) {
-                if te.cost < ev.cost {
+                if te.cost < ev.cost || config.faithful_steps {
                     accepted = Some(Accepted {
                         step,
                         attitude: trial,
@@ -267,6 +281,39 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
                 }
             }
         }
+        // 4. Coordinate probes. At a kink of the piecewise model (a plate turning away from the Sun, a clamped
+        // φ₂) the one-sided gradient can point uphill on the other side; a probe along each free axis finds the
+        // way off the crease.
+        if accepted.is_none() {
+            let mut h: T = convert(PROBE_FIRST_RAD);
+            'probe: for _ in 0..PROBE_SCALES {
+                for axis in 0..3 {
+                    if !free.get(axis).copied().unwrap_or(false) {
+                        continue;
+                    }
+                    for sign in [T::one(), -T::one()] {
+                        let mut step = Vector3::zeros();
+                        if let Some(c) = step.get_mut(axis) {
+                            *c = h * sign;
+                        }
+                        let trial = moved(&x, &step)?;
+                        evaluations += 1;
+                        if let Ok(te) = problem.evaluate(&trial) {
+                            if te.cost < ev.cost {
+                                accepted = Some(Accepted {
+                                    step,
+                                    attitude: trial,
+                                    evaluation: te,
+                                    kind: StepKind::Probe,
+                                });
+                                break 'probe;
+                            }
+                        }
+                    }
+                }
+                h *= convert(0.1);
+            }
+        }
         let Some(Accepted {
             step,
             attitude: trial,
@@ -274,7 +321,13 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
             kind,
         }) = accepted
         else {
-            break StopReason::Singular;
+            // No representable step lowers J. With a factorable D this is a stationary point to rounding
+            // (3.80 in effect); without one the Gram system itself is singular.
+            break if vector.is_some() {
+                StopReason::AnglesStuck
+            } else {
+                StopReason::Singular
+            };
         };
 
         iterations += 1;

@@ -4,12 +4,15 @@
 //! * [`problem`]: the functional J (3.5) over a [`FluxModel`], with input validation.
 //! * [`descent`]: one conjugate-direction descent, its safeguards and stopping rules.
 //! * [`restarts`]: random restarts, the table of distinct minima, ambiguity and observability.
+//! * [`model`]: the physical model (epoch context + plates) behind the [`FluxModel`] trait.
 
 pub mod descent;
+pub mod model;
 pub mod problem;
 pub mod restarts;
 
 pub use descent::{descend, Descent, DescentConfig, StopReason};
+pub use model::PlateModel;
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
 pub use restarts::{solve, Candidate, RestartConfig, Solution, MAX_CANDIDATES};
 
@@ -67,7 +70,9 @@ pub enum AttitudeError {
     },
     /// A step produced non-finite angles.
     NonFiniteStep,
-    /// The flux model reported an error (its own error is described by the model's module).
+    /// The physical flux model rejected its input.
+    Flux(crate::flux::FluxError),
+    /// Another flux model reported an error.
     Model {
         /// A static description from the model.
         what: &'static str,
@@ -105,6 +110,7 @@ impl fmt::Display for AttitudeError {
                 "flux model is not finite at pitch {pitch_rad} rad, yaw {yaw_rad} rad, roll {roll_rad} rad"
             ),
             AttitudeError::NonFiniteStep => f.write_str("descent step produced non-finite angles"),
+            AttitudeError::Flux(e) => write!(f, "flux model: {e}"),
             AttitudeError::Model { what } => write!(f, "flux model error: {what}"),
             AttitudeError::NoStarts => f.write_str("no starting point and zero restarts requested"),
         }

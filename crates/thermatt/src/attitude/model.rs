@@ -1,0 +1,58 @@
+//! The physical flux model as the solver sees it: an epoch context and the sensor plates.
+
+use super::problem::{FluxModel, Observability};
+use super::AttitudeError;
+use crate::flux::{self, EpochContext, Plate};
+use crate::frames::Attitude;
+use nalgebra::{RealField, Vector3};
+
+/// Below this sin²θ₀ the planet terms are called negligible: both albedo and IR scale as sin²θ₀ · S, so at 1% the
+/// planet adds at most about 1% of S to any plate (sin θ₀ = 0.1, about ten planet radii; GEO is 2.3%).
+pub const PLANET_NEGLIGIBLE_SIN2_THETA0: f64 = 0.01;
+
+/// The six-plate (or any) sensor set at one epoch, implementing [`FluxModel`] through [`flux::absorbed_with_jacobian`].
+#[derive(Debug, Clone, Copy)]
+pub struct PlateModel<'a, T> {
+    ctx: &'a EpochContext<T>,
+    plates: &'a [Plate<T>],
+}
+
+impl<'a, T: RealField + Copy> PlateModel<'a, T> {
+    /// Joins an epoch context and the plates.
+    pub fn new(ctx: &'a EpochContext<T>, plates: &'a [Plate<T>]) -> Self {
+        PlateModel { ctx, plates }
+    }
+
+    /// The epoch context.
+    pub fn context(&self) -> &'a EpochContext<T> {
+        self.ctx
+    }
+
+    /// The plates.
+    pub fn plates(&self) -> &'a [Plate<T>] {
+        self.plates
+    }
+}
+
+impl<T: RealField + Copy> FluxModel<T> for PlateModel<'_, T> {
+    fn sensor_count(&self) -> usize {
+        self.plates.len()
+    }
+
+    fn evaluate(&self, attitude: &Attitude<T>, flux: &mut [T], jacobian: &mut [[T; 3]]) -> Result<(), AttitudeError> {
+        flux::absorbed_with_jacobian(self.ctx, self.plates, attitude, flux, jacobian).map_err(AttitudeError::Flux)
+    }
+
+    fn normal(&self, sensor: usize) -> Option<Vector3<T>> {
+        self.plates.get(sensor).map(Plate::normal_body)
+    }
+
+    fn observability(&self) -> Observability {
+        let info = self.ctx.info();
+        let s = libm::sin(info.theta0_rad);
+        Observability {
+            yaw_observable: !info.in_shadow,
+            planet_negligible: s * s < PLANET_NEGLIGIBLE_SIN2_THETA0,
+        }
+    }
+}
