@@ -44,10 +44,12 @@ fn rust_matches_the_independent_python_model_for_all_nine_cases() {
             num(&case["arg_latitude_deg"]) * deg,
         );
         let s = vec3(&case["sun_equatorial"]);
-        let ctx =
-            EpochContext::<f64>::new(&env, &b, &Vector3::new(s[0], s[1], s[2]), num(&case["radius_m"])).unwrap();
+        let ctx = EpochContext::<f64>::new(&env, &b, &Vector3::new(s[0], s[1], s[2]), num(&case["radius_m"])).unwrap();
         let info = ctx.info();
-        assert!((info.gamma_s_rad / deg - num(&case["gamma_s_deg"])).abs() < 1e-9, "{id}");
+        assert!(
+            (info.gamma_s_rad / deg - num(&case["gamma_s_deg"])).abs() < 1e-9,
+            "{id}"
+        );
         assert!((info.theta0_rad / deg - num(&case["theta0_deg"])).abs() < 1e-9, "{id}");
         assert_eq!(ctx.in_shadow(), case["in_shadow"].as_bool().unwrap(), "{id}");
 
@@ -86,9 +88,16 @@ fn rust_matches_the_independent_python_model_for_all_nine_cases() {
                 ("planet_ir", got.planet_ir_w_m2, num(&want["planet_ir_w_m2"])),
                 ("absorbed", got.absorbed_w_m2, num(&want["absorbed_w_m2"])),
             ] {
-                assert!((g - w).abs() <= FLUX_TOL_W_M2, "case {id} {name} {label}: rust {g}, python {w}");
+                assert!(
+                    (g - w).abs() <= FLUX_TOL_W_M2,
+                    "case {id} {name} {label}: rust {g}, python {w}"
+                );
             }
-            assert_eq!(got.albedo_regime.name(), want["albedo_regime"].as_str().unwrap(), "case {id} {name}");
+            assert_eq!(
+                got.albedo_regime.name(),
+                want["albedo_regime"].as_str().unwrap(),
+                "case {id} {name}"
+            );
             let fd = vec3(&want["gradient_fd_w_m2_per_rad"]);
             for (g, f) in got.gradient_w_m2_per_rad.iter().zip(fd) {
                 assert!(

@@ -8,7 +8,7 @@
 use super::albedo::{reflection_angle, specular_k, DiffuseConstants};
 use super::planet_ir::PlanetIr;
 use super::quadrature::QuadratureTable;
-use super::view_factor::{f2, f3};
+use super::view_factor::{f2, f2_over_sin2, f3};
 use super::FluxError;
 use crate::planet::{IrModel, PlanetConstants};
 use core::fmt;
@@ -220,9 +220,11 @@ impl<T: RealField + Copy> EpochContext<T> {
                 return Err(FluxError::InvalidIrConstants { night_w_m2, day_w_m2 });
             }
         }
-        // sin θ₀ = R̄/r (1.52); cos θ₀ = √((r − R̄)(r + R̄))/r, accurate near the surface (1.54).
+        // sin θ₀ = R̄/r (1.52); cos θ₀ = √(x(2 − x)) with x = 1 − sin θ₀ = (r − R̄)/r (1.54): accurate near the
+        // surface (r − R̄ is exact there) and free of overflow for any finite r.
         let sin_t0 = rbar / radius_m;
-        let cos_t0 = libm::sqrt((radius_m - rbar) * (radius_m + rbar)) / radius_m;
+        let x = (radius_m - rbar) / radius_m;
+        let cos_t0 = libm::sqrt(x * (2.0 - x)).min(1.0);
         let theta0 = libm::atan2(sin_t0, cos_t0);
         // γ_S (1.61–1.62), via atan2 for accuracy near 0 and π.
         let gamma_s = libm::atan2(libm::hypot(sun.x, sun.z), sun.y);
@@ -267,7 +269,7 @@ impl<T: RealField + Copy> EpochContext<T> {
                 sin_t0: convert(sin_t0),
                 cos_t0: convert(cos_t0),
                 theta0: convert(theta0),
-                f2_over_sin2: convert(f2v / (sin_t0 * sin_t0)),
+                f2_over_sin2: convert(f2_over_sin2(sin_t0, cos_t0)),
                 f3: convert(f3v),
             },
             reflection,

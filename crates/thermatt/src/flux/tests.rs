@@ -468,15 +468,15 @@ proptest! {
         prop_assert!((f64::from(s32.absorbed_w_m2) - s64.absorbed_w_m2).abs() <= 2e-5 * S0);
     }
 
-    /// Never negative, never NaN, for any valid input, including extreme radii (from a metre above the
-    /// reflecting surface to 1e15 m), Sun exactly along ±r̂, huge angles, A_α ∈ [0, 1] and S up to 1e5 W/m².
+    /// Never negative, never NaN, for any valid input, including extreme radii (from a rounding error above the
+    /// reflecting surface to f64::MAX), Sun exactly along ±r̂, huge angles, A_α ∈ [0, 1] and S up to 1e5 W/m².
     #[test]
     fn fluxes_are_finite_and_non_negative_for_extreme_inputs(
         sun in prop_oneof![unit_vec(), Just(Vector3::new(0.0, 1.0, 0.0)), Just(Vector3::new(0.0, -1.0, 0.0)),
                             Just(Vector3::new(1.0, 0.0, 0.0))],
         n_c in prop_oneof![unit_vec(), Just(Vector3::new(0.0, -1.0, 0.0)), Just(Vector3::new(1.0, 0.0, 0.0))],
         att in prop_oneof![attitude(), (-1e6f64..1e6, -1e6f64..1e6, -1e6f64..1e6).prop_map(|(a, b, c)| [a, b, c])],
-        radius in prop_oneof![Just(RBAR * (1.0 + 1e-15)), Just(RBAR + 1.0), (RBAR.ln()..1e15f64.ln()).prop_map(f64::exp)],
+        radius in prop_oneof![Just(RBAR * (1.0 + 1e-15)), Just(RBAR + 1.0), (RBAR.ln()..1e300f64.ln()).prop_map(f64::exp), Just(f64::MAX)],
         albedo in 0.0f64..=1.0, flux in prop_oneof![Just(0.0), 0.0f64..1e5], model in 0u8..2, ir in 0u8..3,
     ) {
         let mut env = environment(model, ir);
@@ -498,6 +498,20 @@ proptest! {
         }
         prop_assert!(s64.gradient_w_m2_per_rad.iter().all(|g| g.is_finite()));
         prop_assert!(s32.gradient_w_m2_per_rad.iter().all(|g| g.is_finite()));
+    }
+}
+
+#[test]
+fn edge_on_plate_at_the_largest_radius_is_finite() {
+    // ψ_n = 90° exactly at r = f64::MAX: the partial range of (1.73) with sin θ₀ ~ 1e-302.
+    for model in [AlbedoModel::Dissertation, AlbedoModel::Quadrature] {
+        let env = environment(model as u8, 2);
+        let ctx = EpochContext::<f64>::from_orbital_sun(&env, &Vector3::new(0.6, 0.8, 0.0), f64::MAX).unwrap();
+        let inc = incident(&ctx, &Vector3::new(1.0, 0.0, 0.0));
+        for v in [inc.direct_w_m2, inc.albedo_w_m2, inc.planet_ir_w_m2] {
+            assert!(v.is_finite() && v >= 0.0);
+        }
+        assert!(inc.d_planet_ir.iter().chain(inc.d_albedo.iter()).all(|g| g.is_finite()));
     }
 }
 

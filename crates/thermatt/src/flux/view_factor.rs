@@ -41,6 +41,20 @@ pub fn f2(sin_t0: f64, cos_t0: f64) -> f64 {
     0.25 * (1.0 + s * s + 2.0 * s * s * s + log_term)
 }
 
+/// f₂(θ₀)/sin²θ₀ (the factor of (1.69)), without the 0/0 that f₂/sin²θ₀ would give when sin²θ₀ underflows.
+pub fn f2_over_sin2(sin_t0: f64, cos_t0: f64) -> f64 {
+    let s = sin_t0;
+    if s < SERIES_BELOW_SIN_THETA0 {
+        // 2/3 + s/2 − 2s²/15 − 2s⁴/105 − 2s⁶/315 − 2s⁸/693 − 2s¹⁰/1287 + O(s¹²)
+        let s2 = s * s;
+        return 2.0 / 3.0
+            + s / 2.0
+            + s2 * (-2.0 / 15.0
+                + s2 * (-2.0 / 105.0 + s2 * (-2.0 / 315.0 + s2 * (-2.0 / 693.0 + s2 * (-2.0 / 1287.0)))));
+    }
+    f2(s, cos_t0) / (s * s)
+}
+
 /// f₃(θ₀) (1.72):
 /// f₃ = cos²θ₀ (3 + sin²θ₀)/(16 sin θ₀) · ln((1 + sin θ₀)/(1 − sin θ₀)) − (1 − sin θ₀)(3 + 3 sin θ₀ + 2 sin²θ₀)/8.
 pub fn f3(sin_t0: f64, cos_t0: f64) -> f64 {
@@ -147,6 +161,15 @@ mod tests {
         let (b2, b3) = (f2(s, c), f3(s, c));
         assert!(((a2 - b2) / b2).abs() < 1e-9, "{a2} {b2}");
         assert!(((a3 - b3) / b3).abs() < 1e-9, "{a3} {b3}");
+    }
+
+    #[test]
+    fn f2_over_sin2_never_divides_by_zero() {
+        assert!((f2_over_sin2(1e-200, 1.0) - 2.0 / 3.0).abs() < 1e-15);
+        assert!(f2_over_sin2(0.0, 1.0).is_finite());
+        let s = 0.3f64;
+        let c = (1.0 - s * s).sqrt();
+        assert!((f2_over_sin2(s, c) - f2(s, c) / (s * s)).abs() < 1e-15);
     }
 
     #[test]
