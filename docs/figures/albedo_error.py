@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""The approximation error of the dissertation's diffuse albedo coefficient phi_2 (1.68)-(1.72) against the
+Lambertian integral (1.51) it approximates, across altitude and geometry.
+
+    python3 docs/figures/albedo_error.py     # writes docs/figures/albedo_error.png and albedo_error.md
+
+The reference is a brute-force midpoint integration of the Lambertian kernel over the planet's surface
+(600 x 1200 cells; its own error is ~1e-5 in phi_2, checked against the closed-form phi_1). The Rust quadrature
+model (crates/thermatt/src/flux/quadrature.rs) agrees with the same integral to 0.19 % in the tests, so this is
+also the error of phi_2 relative to the quadrature model. phi_2 itself is taken from the independent numpy model in
+fixtures/dissertation/generate_fluxes.py.
+
+Sampling, per altitude: the Sun at gamma_S uniform in the stated range and a random azimuth; the plate normal
+uniform over the directions that see the planet (psi_n < pi/2 + theta_0). Relative errors are over samples whose
+exact phi_2 exceeds 0.01 (flux above 1 % of A S); absolute errors (in units of A S) over all samples. Seeded.
+"""
+import importlib.util
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+spec = importlib.util.spec_from_file_location("model", ROOT / "fixtures" / "dissertation" / "generate_fluxes.py")
+model = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(model)
+
+R_MEAN, R_REFL = 6371e3, 6377e3
+ALTITUDES_KM = [300, 500, 1000, 2000, 5000, 10000, 20000, 36000]
+SAMPLES = 150
+N_ALPHA = 600
+
+
+def brute_phi2(n, s, b0, n_alpha=N_ALPHA):
+    """(1/pi) * integral of max(0, N.d) max(0, n_P.S) cos(theta_s)/d^2 dA over the visible cap; r_hat = e_y."""
+    amax = math.acos(b0)
+    n_chi = 2 * n_alpha
+    a = (np.arange(n_alpha) + 0.5) / n_alpha * amax
+    c = (np.arange(n_chi) + 0.5) / n_chi * 2 * math.pi
+    sa, ca = np.sin(a)[:, None], np.cos(a)[:, None]
+    sc, cc = np.sin(c)[None, :], np.cos(c)[None, :]
+    dist = np.sqrt(1 + b0 * b0 - 2 * b0 * ca)
+    cos_ts = (ca - b0) / dist
+    cp = ((b0 * ca - 1) * n[1] + b0 * sa * (cc * n[0] + sc * n[2])) / dist
+    sun = ca * s[1] + sa * (cc * s[0] + sc * s[2])
+    w = b0 * b0 * sa * cos_ts / dist ** 2 * (amax / n_alpha) * (2 * math.pi / n_chi) / math.pi
+    return float((w * np.maximum(cp, 0) * np.maximum(sun, 0)).sum())
+
+
+def dissertation_phi2(n, s, t0):
+    psi = math.acos(max(-1.0, min(1.0, -n[1])))
+    gs = math.acos(max(-1.0, min(1.0, s[1])))
+    r_hat = np.array([0.0, 1.0, 0.0])
+    den = math.sin(gs) * math.sin(psi)
+    ds = 0.0 if den < 1e-12 else math.acos(max(-1.0, min(1.0, np.cross(s, r_hat) @ np.cross(n, r_hat) / den)))
+    return model.phi2(psi, gs, ds, t0)
+
+
+def study(rng, gs_lo, gs_hi):
+    rows = []
+    for h in ALTITUDES_KM:
+        b0 = R_REFL / (R_MEAN + h * 1e3)
+        t0 = math.asin(b0)
+        hi = min(gs_hi, math.pi - t0)  # stay out of shadow
+        rel, ab = [], []
+        while len(ab) < SAMPLES:
+            gs = rng.uniform(gs_lo, hi)
+            az = rng.uniform(0, 2 * math.pi)
+            s = np.array([math.sin(gs) * math.cos(az), math.cos(gs), math.sin(gs) * math.sin(az)])
+            n = rng.normal(size=3)
+            n /= np.linalg.norm(n)
+            if -n[1] <= -b0:  # psi_n >= pi/2 + theta_0: planet not visible
+                continue
+            exact = brute_phi2(n, s, b0)
+            approx = dissertation_phi2(n, s, t0)
+            ab.append(abs(approx - exact))
+            if exact > 0.01:
+                rel.append(abs(approx - exact) / exact)
+        rows.append(dict(h=h, rel_all=rel, abs_all=ab))
+    pooled = dict(h="all", rel_all=[x for r in rows for x in r["rel_all"]], abs_all=[x for r in rows for x in r["abs_all"]])
+    rows.append(pooled)
+    for r in rows:
+        r["n_rel"] = len(r["rel_all"])
+        r["rel"] = np.percentile(r["rel_all"], [50, 95, 100]) if r["rel_all"] else np.full(3, np.nan)
+        r["abs"] = np.percentile(r["abs_all"], [50, 95, 100])
+    return rows
+
+
+def table(rows, title):
+    def pct(x):
+        return "–" if np.isnan(x) else f"{100 * x:.2f} %"
+
+    out = [f"**{title}**", "",
+           "| altitude (km) | samples (φ₂ > 0.01) | median rel. | p95 rel. | worst rel. | median abs. | p95 abs. | worst abs. |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        h = "**all**" if r["h"] == "all" else r["h"]
+        out.append(f"| {h} | {r['n_rel']} | {pct(r['rel'][0])} | {pct(r['rel'][1])} | {pct(r['rel'][2])} | "
+                   f"{r['abs'][0]:.1e} | {r['abs'][1]:.1e} | {r['abs'][2]:.1e} |")
+    return "\n".join(out)
+
+
+def main():
+    rng = np.random.default_rng(20201)
+    diffuse = study(rng, 0.0, math.pi / 3)
+    beyond = study(rng, math.pi / 3, math.pi)
+    md = [
+        "<!-- GENERATED by docs/figures/albedo_error.py; do not edit. -->",
+        f"{SAMPLES} geometries per altitude; relative errors over samples with exact φ₂ > 0.01, absolute errors "
+        "(units of A_α S) over all samples.",
+        "",
+        table(diffuse, "γ_S ≤ 60° (where the dissertation uses φ₂)"),
+        "",
+        table(beyond, "γ_S > 60° (where φ₂ serves only as the specular model's fall-back)"),
+        "",
+    ]
+    (HERE / "albedo_error.md").write_text("\n".join(md))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, rows, title in [(axes[0], diffuse, "γ_S ≤ 60°"), (axes[1], beyond, "60° < γ_S < 180° − θ₀")]:
+        rows = [r for r in rows if r["h"] != "all" and r["n_rel"] > 0]
+        h = [r["h"] for r in rows]
+        for k, (label, style) in enumerate([("median", "o-"), ("95th percentile", "s--"), ("worst", "^:")]):
+            ax.plot(h, [max(1e-3, 100 * r["rel"][k]) for r in rows], style, label=label)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("altitude (km)")
+        ax.set_title(f"dissertation φ₂ vs Lambertian integral, {title}")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("relative error of φ₂ (%), where φ₂ > 0.01")
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(HERE / "albedo_error.png", dpi=110)
+    print("\n".join(md))
+
+
+if __name__ == "__main__":
+    main()
