@@ -150,6 +150,51 @@ mod tests {
         assert!((k / expected - 1.0).abs() < 1e-6, "{k} vs {expected}");
     }
 
+    /// Where a ray reflected at central angle α (from the sub-solar point) crosses the unit sphere around the
+    /// planet (planet radius b₀): the polar angle γ from the Sun direction there, and the cosine between the ray
+    /// and the local radial direction. 2-D, Sun along +y; rays arrive travelling −y.
+    fn reflected_ray_crossing(alpha: f64, b0: f64) -> (f64, f64) {
+        let p = [b0 * alpha.sin(), b0 * alpha.cos()];
+        let v = [(2.0 * alpha).sin(), (2.0 * alpha).cos()]; // mirror of (0, −1) about the normal
+                                                            // |p + t v| = 1 → t² + 2 (p·v) t + |p|² − 1 = 0, the positive root.
+        let pv = p[0] * v[0] + p[1] * v[1];
+        let t = -pv + (pv * pv - (b0 * b0 - 1.0)).sqrt();
+        let q = [p[0] + t * v[0], p[1] + t * v[1]];
+        let gamma = q[0].atan2(q[1]);
+        (gamma, v[0] * gamma.sin() + v[1] * gamma.cos())
+    }
+
+    #[test]
+    fn k_matches_ray_tracing() {
+        // Independent of (1.76): the reflected beam from the annulus of impact parameter p = b₀ sin α spreads
+        // over the ring at polar angle γ(α) of the unit sphere, so (axial symmetry about the Sun axis)
+        // k = p |dp/dα| / (sin γ |dγ/dα| cos χ), with cos χ the ray's obliquity to that sphere. dγ/dα by central
+        // differences (h = 1e-6, error ~1e-10 relative); agreement to 1e-6 relative.
+        for &h_km in &[300.0, 1000.0, 20000.0] {
+            let b0: f64 = 6377.0 / (6371.0 + h_km);
+            let t0 = b0.asin();
+            for i in 1..20 {
+                let gs = PI / 3.0 + (PI - t0 - 0.05 - PI / 3.0) * f64::from(i) / 20.0;
+                let beta = reflection_angle(gs, t0);
+                let (g, cos_chi) = reflected_ray_crossing(beta, b0);
+                assert!(
+                    (g - gs).abs() < 1e-9,
+                    "the ray reflected at β must reach γ_S: {g} vs {gs}"
+                );
+                let h = 1e-6;
+                let dg = (reflected_ray_crossing(beta + h, b0).0 - reflected_ray_crossing(beta - h, b0).0) / (2.0 * h);
+                let p = b0 * beta.sin();
+                let dp = b0 * beta.cos();
+                let traced = p * dp.abs() / (gs.sin() * dg.abs() * cos_chi);
+                let k = specular_k(gs, beta, b0);
+                assert!(
+                    (k / traced - 1.0).abs() < 1e-6,
+                    "h = {h_km}, γ_S = {gs}: (1.76) {k}, traced {traced}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn k_vanishes_at_the_shadow_boundary() {
         // At γ_S = π − θ₀ the glint is on the limb at grazing incidence (β = π/2, sin 2β = 0).
