@@ -78,6 +78,19 @@ fn rust_matches_the_independent_python_model_for_all_nine_cases() {
         let att = Attitude::from_degrees(att[0], att[1], att[2]).unwrap();
         let mut out = [FluxSample::default(); 6];
         absorbed(&ctx, &sensors, &att, &mut out).unwrap();
+        // f32 (the firmware's precision) on the same epoch: within 1e-5 S = 0.014 W/m², ~100 ulps of f32 at the
+        // flux scale (the f32 property tests bound the gradient at 5e-6 (|g| + S)).
+        let ctx32 =
+            EpochContext::<f32>::new(&env, &b, &Vector3::new(s[0], s[1], s[2]), num(&case["radius_m"])).unwrap();
+        let att_deg = vec3(&case["attitude_deg"]);
+        let att32 = Attitude::from_degrees(att_deg[0] as f32, att_deg[1] as f32, att_deg[2] as f32).unwrap();
+        let mut out32 = [FluxSample::<f32>::default(); 6];
+        absorbed(&ctx32, &cubesat6::<f32>(), &att32, &mut out32).unwrap();
+        for (q64, q32) in out.iter().zip(&out32) {
+            let d = (q64.absorbed_w_m2 - f64::from(q32.absorbed_w_m2)).abs();
+            assert!(d <= 1e-5 * S0, "case {id} f32 absorbed off by {d} W/m²");
+            assert_eq!(q64.albedo_regime, q32.albedo_regime, "case {id} f32 regime");
+        }
         let expected = case["sensor"].as_array().unwrap();
         assert_eq!(expected.len(), 6);
         for (got, want) in out.iter().zip(expected) {

@@ -516,6 +516,80 @@ fn edge_on_plate_at_the_largest_radius_is_finite() {
 }
 
 #[test]
+fn planet_ir_types_for_a_nadir_plate_under_the_zenith_sun() {
+    // Nadir plate, Sun at zenith, whole cap lit: φ₁ = sin²θ₀ and φ₂ = f₂(θ₀) exactly, so
+    // type 1: (1 − A)S/4 · sin²θ₀; type 2: (1 − A) S f₂; type 3: C₁ sin²θ₀ + C₂ f₂ (1.80–1.82).
+    let n = Vector3::new(0.0, -1.0, 0.0);
+    for planet in [Planet::Venus, Planet::Moon, Planet::Mars] {
+        let c = planet.constants();
+        let s_flux = S0 / (c.mean_distance_au * c.mean_distance_au);
+        let env = FluxEnvironment::for_planet(&c, s_flux);
+        let r = c.mean_radius_m + 400e3;
+        let ctx = EpochContext::<f64>::from_orbital_sun(&env, &Vector3::new(0.0, 1.0, 0.0), r).unwrap();
+        let st = c.reflecting_radius_m / r;
+        let f2 = ctx.info().f2;
+        let expected = match planet {
+            Planet::Venus => (1.0 - c.albedo) / 4.0 * s_flux * st * st,
+            Planet::Moon => (1.0 - c.albedo) * s_flux * f2,
+            _ => super::planet_ir::mars_c1_w_m2() * st * st + super::planet_ir::mars_c2_w_m2() * f2,
+        };
+        let got = incident(&ctx, &n).planet_ir_w_m2;
+        assert!(
+            (got - expected).abs() < 1e-9 * expected,
+            "{planet:?}: {got} vs {expected}"
+        );
+        // And the quadrature model's φ₂ gives the same within its accuracy (5e-5 relative at low altitude).
+        let ctx_q = EpochContext::<f64>::from_orbital_sun(
+            &env.with_albedo_model(AlbedoModel::Quadrature),
+            &Vector3::new(0.0, 1.0, 0.0),
+            r,
+        )
+        .unwrap();
+        let got_q = incident(&ctx_q, &n).planet_ir_w_m2;
+        assert!(
+            (got_q - expected).abs() < 2e-4 * expected,
+            "{planet:?} quadrature: {got_q} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn errors_display_their_values() {
+    use core::fmt::Write;
+    struct Buf([u8; 256], usize);
+    impl Write for Buf {
+        fn write_str(&mut self, s: &str) -> core::fmt::Result {
+            for b in s.bytes() {
+                if self.1 < self.0.len() {
+                    self.0[self.1] = b;
+                    self.1 += 1;
+                }
+            }
+            Ok(())
+        }
+    }
+    let cases: [(FluxError, &str); 5] = [
+        (FluxError::DegenerateNormal { norm: 0.0 }, "norm 0"),
+        (FluxError::AbsorptivityOutOfRange { absorptivity: 1.5 }, "1.5"),
+        (FluxError::LengthMismatch { sensors: 6, outputs: 5 }, "6 sensors but 5"),
+        (
+            FluxError::InsidePlanet {
+                radius_m: 6e6,
+                reflecting_radius_m: 6.377e6,
+            },
+            "6000000 m",
+        ),
+        (FluxError::EmptySensorList, "empty"),
+    ];
+    for (e, needle) in cases {
+        let mut b = Buf([0; 256], 0);
+        write!(b, "{e}").unwrap();
+        let text = core::str::from_utf8(&b.0[..b.1]).unwrap();
+        assert!(text.contains(needle), "{text}");
+    }
+}
+
+#[test]
 fn jacobian_form_agrees_with_samples() {
     let ctx = ctx_at::<f64>(&earth(), Vector3::new(0.3, 0.5, 0.8), 600e3);
     let sensors = cubesat6::<f64>();
