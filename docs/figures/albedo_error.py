@@ -6,7 +6,7 @@ Lambertian integral (1.51) it approximates, across altitude and geometry.
 
 The reference is a brute-force midpoint integration of the Lambertian kernel over the planet's surface
 (600 x 1200 cells; its own error is ~1e-5 in phi_2, checked against the closed-form phi_1). The Rust quadrature
-model (crates/thermatt/src/flux/quadrature.rs) agrees with the same integral to 0.19 % in the tests, so this is
+model (crates/thermatt/src/flux/quadrature.rs) agrees with the same integral to 0.21 % in the tests, so this is
 also the error of phi_2 relative to the quadrature model. phi_2 itself is taken from the independent numpy model in
 fixtures/dissertation/generate_fluxes.py.
 

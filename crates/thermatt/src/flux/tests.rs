@@ -89,7 +89,7 @@ fn quadrature_albedo_matches_brute_force() {
     let env = earth().with_albedo_model(AlbedoModel::Quadrature);
     let mut rng = Rng(7);
     let (mut worst, mut tested) = (0.0f64, 0);
-    for case in 0..60 {
+    for case in 0..300 {
         let h = (300e3f64.ln() + (36000e3f64.ln() - 300e3f64.ln()) * rng.next()).exp();
         let sun = rng.unit();
         let mut n = rng.unit();
@@ -113,7 +113,7 @@ fn quadrature_albedo_matches_brute_force() {
             assert!((q - bf).abs() < 1e-3, "case {case}: {q} vs {bf}");
         }
     }
-    assert!(tested >= 20, "only {tested} cases above the threshold");
+    assert!(tested >= 100, "only {tested} cases above the threshold");
     std::println!("quadrature vs brute force: {tested} cases, worst relative error {worst:.2e}");
 }
 
