@@ -8,7 +8,7 @@ use super::view_factor::{f3_star, phi1};
 use super::*;
 use crate::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
 use core::f64::consts::{FRAC_PI_2, PI};
-use nalgebra::{convert, Vector3};
+use nalgebra::Vector3;
 use proptest::prelude::*;
 
 const RBAR: f64 = 6_377e3;
@@ -602,8 +602,6 @@ fn jacobian_form_agrees_with_samples() {
         assert_eq!(s.absorbed_w_m2, qi);
         assert_eq!(s.gradient_w_m2_per_rad, ji);
     }
-    // Silence unused-import lints for convert in some cfgs.
-    let _: f64 = convert(1.0);
 }
 
 #[test]

@@ -199,7 +199,9 @@ mod tests {
 
     #[test]
     fn phi1_at_edge_on_plate_is_known_closed_form() {
-        // ψ_n = π/2 (plate normal horizontal): φ₁ = (1/π)(asin(sin θ₀)... ) = (θ₀ − sin θ₀ cos θ₀)/π.
+        // ψ_n = π/2 (plate normal horizontal): cos ψ_n = 0 leaves (1/π)[asin(sin θ₀) − cos θ₀ sin θ₀]
+        // = (θ₀ − sin θ₀ cos θ₀)/π, the catalogued factor of a plate perpendicular to the local horizontal (the
+        // brute-force test in flux::tests covers this ψ_n too).
         for &st in &[0.2f64, 0.7, 0.95] {
             let ct = (1.0 - st * st).sqrt();
             let t0 = st.asin();
