@@ -8,7 +8,7 @@ use super::view_factor::{f3_star, phi1};
 use super::*;
 use crate::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
 use core::f64::consts::{FRAC_PI_2, PI};
-use nalgebra::{convert, Vector3};
+use nalgebra::Vector3;
 use proptest::prelude::*;
 
 const RBAR: f64 = 6_377e3;
@@ -89,7 +89,7 @@ fn quadrature_albedo_matches_brute_force() {
     let env = earth().with_albedo_model(AlbedoModel::Quadrature);
     let mut rng = Rng(7);
     let (mut worst, mut tested) = (0.0f64, 0);
-    for case in 0..60 {
+    for case in 0..300 {
         let h = (300e3f64.ln() + (36000e3f64.ln() - 300e3f64.ln()) * rng.next()).exp();
         let sun = rng.unit();
         let mut n = rng.unit();
@@ -113,7 +113,7 @@ fn quadrature_albedo_matches_brute_force() {
             assert!((q - bf).abs() < 1e-3, "case {case}: {q} vs {bf}");
         }
     }
-    assert!(tested >= 20, "only {tested} cases above the threshold");
+    assert!(tested >= 100, "only {tested} cases above the threshold");
     std::println!("quadrature vs brute force: {tested} cases, worst relative error {worst:.2e}");
 }
 
@@ -468,15 +468,15 @@ proptest! {
         prop_assert!((f64::from(s32.absorbed_w_m2) - s64.absorbed_w_m2).abs() <= 2e-5 * S0);
     }
 
-    /// Never negative, never NaN, for any valid input, including extreme radii (from a metre above the
-    /// reflecting surface to 1e15 m), Sun exactly along ±r̂, huge angles, A_α ∈ [0, 1] and S up to 1e5 W/m².
+    /// Never negative, never NaN, for any valid input, including extreme radii (from a rounding error above the
+    /// reflecting surface to f64::MAX), Sun exactly along ±r̂, huge angles, A_α ∈ [0, 1] and S up to 1e5 W/m².
     #[test]
     fn fluxes_are_finite_and_non_negative_for_extreme_inputs(
         sun in prop_oneof![unit_vec(), Just(Vector3::new(0.0, 1.0, 0.0)), Just(Vector3::new(0.0, -1.0, 0.0)),
                             Just(Vector3::new(1.0, 0.0, 0.0))],
         n_c in prop_oneof![unit_vec(), Just(Vector3::new(0.0, -1.0, 0.0)), Just(Vector3::new(1.0, 0.0, 0.0))],
         att in prop_oneof![attitude(), (-1e6f64..1e6, -1e6f64..1e6, -1e6f64..1e6).prop_map(|(a, b, c)| [a, b, c])],
-        radius in prop_oneof![Just(RBAR * (1.0 + 1e-15)), Just(RBAR + 1.0), (RBAR.ln()..1e15f64.ln()).prop_map(f64::exp)],
+        radius in prop_oneof![Just(RBAR * (1.0 + 1e-15)), Just(RBAR + 1.0), (RBAR.ln()..1e300f64.ln()).prop_map(f64::exp), Just(f64::MAX)],
         albedo in 0.0f64..=1.0, flux in prop_oneof![Just(0.0), 0.0f64..1e5], model in 0u8..2, ir in 0u8..3,
     ) {
         let mut env = environment(model, ir);
@@ -502,6 +502,94 @@ proptest! {
 }
 
 #[test]
+fn edge_on_plate_at_the_largest_radius_is_finite() {
+    // ψ_n = 90° exactly at r = f64::MAX: the partial range of (1.73) with sin θ₀ ~ 1e-302.
+    for model in [AlbedoModel::Dissertation, AlbedoModel::Quadrature] {
+        let env = environment(model as u8, 2);
+        let ctx = EpochContext::<f64>::from_orbital_sun(&env, &Vector3::new(0.6, 0.8, 0.0), f64::MAX).unwrap();
+        let inc = incident(&ctx, &Vector3::new(1.0, 0.0, 0.0));
+        for v in [inc.direct_w_m2, inc.albedo_w_m2, inc.planet_ir_w_m2] {
+            assert!(v.is_finite() && v >= 0.0);
+        }
+        assert!(inc.d_planet_ir.iter().chain(inc.d_albedo.iter()).all(|g| g.is_finite()));
+    }
+}
+
+#[test]
+fn planet_ir_types_for_a_nadir_plate_under_the_zenith_sun() {
+    // Nadir plate, Sun at zenith, whole cap lit: φ₁ = sin²θ₀ and φ₂ = f₂(θ₀) exactly, so
+    // type 1: (1 − A)S/4 · sin²θ₀; type 2: (1 − A) S f₂; type 3: C₁ sin²θ₀ + C₂ f₂ (1.80–1.82).
+    let n = Vector3::new(0.0, -1.0, 0.0);
+    for planet in [Planet::Venus, Planet::Moon, Planet::Mars] {
+        let c = planet.constants();
+        let s_flux = S0 / (c.mean_distance_au * c.mean_distance_au);
+        let env = FluxEnvironment::for_planet(&c, s_flux);
+        let r = c.mean_radius_m + 400e3;
+        let ctx = EpochContext::<f64>::from_orbital_sun(&env, &Vector3::new(0.0, 1.0, 0.0), r).unwrap();
+        let st = c.reflecting_radius_m / r;
+        let f2 = ctx.info().f2;
+        let expected = match planet {
+            Planet::Venus => (1.0 - c.albedo) / 4.0 * s_flux * st * st,
+            Planet::Moon => (1.0 - c.albedo) * s_flux * f2,
+            _ => super::planet_ir::mars_c1_w_m2() * st * st + super::planet_ir::mars_c2_w_m2() * f2,
+        };
+        let got = incident(&ctx, &n).planet_ir_w_m2;
+        assert!(
+            (got - expected).abs() < 1e-9 * expected,
+            "{planet:?}: {got} vs {expected}"
+        );
+        // And the quadrature model's φ₂ gives the same within its accuracy (5e-5 relative at low altitude).
+        let ctx_q = EpochContext::<f64>::from_orbital_sun(
+            &env.with_albedo_model(AlbedoModel::Quadrature),
+            &Vector3::new(0.0, 1.0, 0.0),
+            r,
+        )
+        .unwrap();
+        let got_q = incident(&ctx_q, &n).planet_ir_w_m2;
+        assert!(
+            (got_q - expected).abs() < 2e-4 * expected,
+            "{planet:?} quadrature: {got_q} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn errors_display_their_values() {
+    use core::fmt::Write;
+    struct Buf([u8; 256], usize);
+    impl Write for Buf {
+        fn write_str(&mut self, s: &str) -> core::fmt::Result {
+            for b in s.bytes() {
+                if self.1 < self.0.len() {
+                    self.0[self.1] = b;
+                    self.1 += 1;
+                }
+            }
+            Ok(())
+        }
+    }
+    let cases: [(FluxError, &str); 5] = [
+        (FluxError::DegenerateNormal { norm: 0.0 }, "norm 0"),
+        (FluxError::AbsorptivityOutOfRange { absorptivity: 1.5 }, "1.5"),
+        (FluxError::LengthMismatch { sensors: 6, outputs: 5 }, "6 sensors but 5"),
+        (
+            FluxError::InsidePlanet {
+                radius_m: 6e6,
+                reflecting_radius_m: 6.377e6,
+            },
+            "6000000 m",
+        ),
+        (FluxError::EmptySensorList, "empty"),
+    ];
+    for (e, needle) in cases {
+        let mut b = Buf([0; 256], 0);
+        write!(b, "{e}").unwrap();
+        let text = core::str::from_utf8(&b.0[..b.1]).unwrap();
+        assert!(text.contains(needle), "{text}");
+    }
+}
+
+#[test]
 fn jacobian_form_agrees_with_samples() {
     let ctx = ctx_at::<f64>(&earth(), Vector3::new(0.3, 0.5, 0.8), 600e3);
     let sensors = cubesat6::<f64>();
@@ -514,8 +602,6 @@ fn jacobian_form_agrees_with_samples() {
         assert_eq!(s.absorbed_w_m2, qi);
         assert_eq!(s.gradient_w_m2_per_rad, ji);
     }
-    // Silence unused-import lints for convert in some cfgs.
-    let _: f64 = convert(1.0);
 }
 
 #[test]

@@ -41,6 +41,20 @@ pub fn f2(sin_t0: f64, cos_t0: f64) -> f64 {
     0.25 * (1.0 + s * s + 2.0 * s * s * s + log_term)
 }
 
+/// f₂(θ₀)/sin²θ₀ (the factor of (1.69)), without the 0/0 that f₂/sin²θ₀ would give when sin²θ₀ underflows.
+pub fn f2_over_sin2(sin_t0: f64, cos_t0: f64) -> f64 {
+    let s = sin_t0;
+    if s < SERIES_BELOW_SIN_THETA0 {
+        // 2/3 + s/2 − 2s²/15 − 2s⁴/105 − 2s⁶/315 − 2s⁸/693 − 2s¹⁰/1287 + O(s¹²)
+        let s2 = s * s;
+        return 2.0 / 3.0
+            + s / 2.0
+            + s2 * (-2.0 / 15.0
+                + s2 * (-2.0 / 105.0 + s2 * (-2.0 / 315.0 + s2 * (-2.0 / 693.0 + s2 * (-2.0 / 1287.0)))));
+    }
+    f2(s, cos_t0) / (s * s)
+}
+
 /// f₃(θ₀) (1.72):
 /// f₃ = cos²θ₀ (3 + sin²θ₀)/(16 sin θ₀) · ln((1 + sin θ₀)/(1 − sin θ₀)) − (1 − sin θ₀)(3 + 3 sin θ₀ + 2 sin²θ₀)/8.
 pub fn f3(sin_t0: f64, cos_t0: f64) -> f64 {
@@ -150,6 +164,15 @@ mod tests {
     }
 
     #[test]
+    fn f2_over_sin2_never_divides_by_zero() {
+        assert!((f2_over_sin2(1e-200, 1.0) - 2.0 / 3.0).abs() < 1e-15);
+        assert!(f2_over_sin2(0.0, 1.0).is_finite());
+        let s = 0.3f64;
+        let c = (1.0 - s * s).sqrt();
+        assert!((f2_over_sin2(s, c) - f2(s, c) / (s * s)).abs() < 1e-15);
+    }
+
+    #[test]
     fn f2_limits() {
         // Far away, a nadir plate sees a full-phase Lambert sphere: f₂ → (2/3) sin²θ₀ (phase integral of a
         // Lambert sphere); at the surface f₂ → 1 (the whole sky is a cos-weighted lit hemisphere).
@@ -176,7 +199,9 @@ mod tests {
 
     #[test]
     fn phi1_at_edge_on_plate_is_known_closed_form() {
-        // ψ_n = π/2 (plate normal horizontal): φ₁ = (1/π)(asin(sin θ₀)... ) = (θ₀ − sin θ₀ cos θ₀)/π.
+        // ψ_n = π/2 (plate normal horizontal): cos ψ_n = 0 leaves (1/π)[asin(sin θ₀) − cos θ₀ sin θ₀]
+        // = (θ₀ − sin θ₀ cos θ₀)/π, the catalogued factor of a plate perpendicular to the local horizontal (the
+        // brute-force test in flux::tests covers this ψ_n too).
         for &st in &[0.2f64, 0.7, 0.95] {
             let ct = (1.0 - st * st).sqrt();
             let t0 = st.asin();
