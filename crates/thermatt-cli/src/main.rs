@@ -18,12 +18,18 @@ struct Cli {
 enum Command {
     /// Orbit, Sun and shadow geometry of one epoch.
     Geometry(commands::geometry::GeometryArgs),
+    /// Per-sensor fluxes and their attitude gradients at the scenario's attitude.
+    Flux(commands::flux::FluxArgs),
+    /// Attitude from measured (or simulated) absorbed fluxes.
+    Solve(commands::solve::SolveArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Geometry(a) => commands::geometry::run(a),
+        Command::Flux(a) => commands::flux::run(a),
+        Command::Solve(a) => commands::solve::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,7 +1,9 @@
 //! One module per `thermatt` subcommand. Each has a clap `Args` struct and a `run` function; the physics is in the
 //! core crate, these only parse, call and format.
 
+pub mod flux;
 pub mod geometry;
+pub mod solve;
 
 /// The error of a command: a message for the user. Commands never panic on input.
 #[derive(Debug)]

@@ -25,6 +25,10 @@ use super::AttitudeError;
 use crate::frames::Attitude;
 use nalgebra::{convert, Matrix3, RealField, Vector3};
 
+/// The Levenberg–Marquardt damping μ tried first in a descent.
+pub const FIRST_DAMPING: f64 = 1e-3;
+/// The smallest μ a descent starts its damping ladder from.
+pub const MIN_DAMPING: f64 = 1e-6;
 /// The most Levenberg–Marquardt damping increases tried in one iteration.
 pub const MAX_DAMPING_TRIES: usize = 8;
 /// The most step halvings of the gradient fall-back in one iteration.
@@ -39,6 +43,9 @@ pub const PROBE_SCALES: usize = 6;
 pub enum StopReason {
     /// |∇J| ≤ ε_e (3.79).
     GradientSmall,
+    /// J was still above [`DescentConfig::abandon_above`] after [`DescentConfig::abandon_after`] iterations: this
+    /// descent heads for a minimum far worse than one already found (restart pruning).
+    Abandoned,
     /// Every angle moved by at most ε_r in the last step (3.80), or no representable step lowers J any more
     /// (a minimum to rounding).
     AnglesStuck,
@@ -77,6 +84,12 @@ pub struct DescentConfig<T> {
     pub free: [bool; 3],
     /// Take every finite vector step, as the dissertation does, instead of only those that lower J.
     pub faithful_steps: bool,
+    /// Abandon the descent when, after [`DescentConfig::abandon_after`] iterations, J is still above this (W²/m⁴).
+    /// `None` (the default for a single descent) never abandons; the restart solver sets it from the best J so
+    /// far, so that descents heading for a far worse minimum stop early.
+    pub abandon_above: Option<T>,
+    /// Iterations before [`DescentConfig::abandon_above`] is checked.
+    pub abandon_after: usize,
 }
 
 impl<T: RealField + Copy> Default for DescentConfig<T> {
@@ -90,6 +103,8 @@ impl<T: RealField + Copy> Default for DescentConfig<T> {
             reset_every: 6,
             free: [true; 3],
             faithful_steps: false,
+            abandon_above: None,
+            abandon_after: 10,
         }
     }
 }
@@ -209,6 +224,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
     let mut fallback_steps = 0usize;
     let mut since_reset = 0usize;
 
+    let mut mu_start: T = convert(FIRST_DAMPING);
     let mut iterations = 0usize;
     let stop = loop {
         if g.norm() <= config.gradient_tolerance {
@@ -216,6 +232,11 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
         }
         if iterations >= config.max_iterations {
             break StopReason::MaxIterations;
+        }
+        if let Some(limit) = config.abandon_above {
+            if iterations >= config.abandon_after && ev.cost > limit {
+                break StopReason::Abandoned;
+            }
         }
 
         // 1. The vector step.
@@ -235,9 +256,10 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
                 }
             }
         }
-        // 2. Levenberg–Marquardt damping.
+        // 2. Levenberg–Marquardt damping, starting from the damping that last succeeded (÷10), so that a run of
+        // damped steps does not climb the same ladder every iteration.
         if accepted.is_none() {
-            let mut mu: T = convert(1e-3);
+            let mut mu: T = mu_start;
             for _ in 0..MAX_DAMPING_TRIES {
                 if let Some(step) = damped_step(&ev, mu, free) {
                     let trial = moved(&x, &step)?;
@@ -250,6 +272,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
                                 evaluation: te,
                                 kind: StepKind::Damped,
                             });
+                            mu_start = (mu * convert(0.1)).max(convert(MIN_DAMPING));
                             break;
                         }
                     }

@@ -30,18 +30,24 @@ pub struct RestartConfig<T> {
     pub ambiguity_ratio: T,
     /// Ambiguity floor per sensor (W²/m⁴), multiplied by the sensor count.
     pub ambiguity_floor_w2_m4: T,
+    /// Restart pruning: a descent still above `prune_ratio · (J_best + floor)` after
+    /// `descent.abandon_after` iterations is abandoned (it cannot become the solution or an ambiguity
+    /// candidate unless it drops by that factor). `None` runs every descent to convergence.
+    pub prune_ratio: Option<T>,
     /// The descent settings.
     pub descent: DescentConfig<T>,
 }
 
 impl<T: RealField + Copy> Default for RestartConfig<T> {
-    /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, default descent.
+    /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, pruning at 100 × (J_best + floor) after
+    /// 10 iterations, default descent.
     fn default() -> Self {
         RestartConfig {
             restarts: 1000,
             merge_angle_rad: T::pi() / convert(180.0),
             ambiguity_ratio: convert(2.0),
             ambiguity_floor_w2_m4: T::one(),
+            prune_ratio: Some(convert(100.0)),
             descent: DescentConfig::default(),
         }
     }
@@ -75,6 +81,8 @@ pub struct Solution<T> {
     pub evaluations: usize,
     /// Descents run.
     pub restarts: usize,
+    /// Descents abandoned by restart pruning (not in the candidate table).
+    pub abandoned: usize,
     /// The distinct minima, best first; `candidate_count` of them are valid.
     pub candidates: [Option<Candidate<T>>; MAX_CANDIDATES],
     /// Number of valid entries in `candidates`.
@@ -194,7 +202,8 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     let yaw_free = descent_cfg.free[1];
     let mut table = Table::new();
     let mut best: Option<Descent<T>> = None;
-    let (mut iterations, mut evaluations, mut runs) = (0usize, 0usize, 0usize);
+    let (mut iterations, mut evaluations, mut runs, mut abandoned) = (0usize, 0usize, 0usize, 0usize);
+    let floor = config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64);
 
     let total = extra_starts.len().saturating_add(config.restarts);
     for k in 0..total {
@@ -203,10 +212,18 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
             Some(s) => Attitude { yaw: T::zero(), ..*s },
             None => random_start(rng, yaw_free),
         };
-        let d = descend(problem, &start, &descent_cfg)?;
+        let mut cfg = descent_cfg;
+        if let (Some(ratio), Some(b)) = (config.prune_ratio, best.as_ref()) {
+            cfg.abandon_above = Some(ratio * (b.cost + floor));
+        }
+        let d = descend(problem, &start, &cfg)?;
         runs += 1;
         iterations += d.iterations;
         evaluations += d.evaluations;
+        if d.stop == StopReason::Abandoned {
+            abandoned += 1;
+            continue;
+        }
         table.insert(d.attitude, d.cost, config.merge_angle_rad);
         if best.is_none_or(|b| d.cost < b.cost) {
             best = Some(d);
@@ -214,7 +231,6 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     }
     let best = best.ok_or(AttitudeError::NoStarts)?;
 
-    let floor = config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64);
     let threshold = config.ambiguity_ratio * best.cost + floor;
     let ambiguous = table
         .slots
@@ -231,6 +247,7 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
         iterations,
         evaluations,
         restarts: runs,
+        abandoned,
         candidates: table.slots,
         candidate_count: table.len,
         ambiguous,
