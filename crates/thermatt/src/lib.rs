@@ -21,6 +21,8 @@
 //! | [`sun`] | the Sun direction: the dissertation's equinox model and a dated almanac model |
 //! | [`planet`] | planet constants (Table 4.2) and their sources |
 //! | [`shadow`] | the cylindrical-umbra shadow test (1.79) |
+//! | [`sensor`] | sensor plates: materials, coatings, presets, lumped (1.2) and 1-D (1.4–1.7) forward models |
+//! | [`ihcp`] | online inverse heat conduction: absorbed flux (1.12) from plate temperatures |
 //!
 //! ## Units and conventions
 //!
@@ -37,8 +39,10 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod frames;
+pub mod ihcp;
 pub mod orbit;
 pub mod planet;
+pub mod sensor;
 pub mod shadow;
 pub mod sun;
 pub mod time;
