@@ -420,7 +420,9 @@ impl<T: RealField + Copy, const N: usize> Slab<T, N> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
+    use std::eprintln;
     use crate::sensor::coating::Coating;
     use crate::sensor::material::Material;
     use crate::sensor::preset::{drtp2, SensorSpec};
