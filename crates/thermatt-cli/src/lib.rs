@@ -1,1 +1,3 @@
 //! Library side of the `thermatt` ground tool: scenario files and command implementations.
+pub mod commands;
+pub mod csv;

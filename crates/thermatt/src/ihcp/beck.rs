@@ -512,11 +512,9 @@ impl<T: RealField + Copy, const N: usize, const R: usize> SequentialBeck<T, N, R
             };
         }
         // Nonlinear advance over the first interval, seeded by the linear prediction.
-        let guess: [T; N] = core::array::from_fn(|i| {
-            at(&p.first_u, i, T::one()) + at(&p.first_x, i, T::zero()) * (q - self.q_prev)
-        });
-        let tol = crate::sensor::slab::picard_tol::<T>();
-        let Ok((next, _)) = self.model.nonlinear_step(&self.state_k, &guess, dt1, q, T::zero(), 2, tol) else {
+        let guess: [T; N] =
+            core::array::from_fn(|i| at(&p.first_u, i, T::one()) + at(&p.first_x, i, T::zero()) * (q - self.q_prev));
+        let Ok((next, _)) = self.model.nonlinear_step(&self.state_k, &guess, dt1, q, T::zero(), 2) else {
             self.reset();
             return None;
         };

@@ -61,7 +61,13 @@ fn simulate(spec: &SensorSpec, q: &dyn Fn(f64) -> f64, dt: f64, n: usize, t0_k: 
 
 fn corrupt(data: &[(f64, f64, f64)], sigma: f64, quantum: f64, seed: u64) -> Vec<(f64, f64, f64)> {
     let mut rng = Noise::new(seed);
-    let qz = |v: f64| if quantum > 0.0 { (v / quantum).round() * quantum } else { v };
+    let qz = |v: f64| {
+        if quantum > 0.0 {
+            (v / quantum).round() * quantum
+        } else {
+            v
+        }
+    };
     data.iter()
         .map(|&(t, y, f)| (t, qz(y + sigma * rng.normal()), qz(f + sigma * rng.normal())))
         .collect()
@@ -127,7 +133,7 @@ fn step(t: f64) -> f64 {
 
 /// Beck's triangular test: 0 → 1000 W/m² over 100–300 s, back to 0 at 500 s.
 fn triangle(t: f64) -> f64 {
-    if t < 100.0 || t > 500.0 {
+    if !(100.0..=500.0).contains(&t) {
         0.0
     } else if t < 300.0 {
         1000.0 * (t - 100.0) / 200.0
@@ -217,7 +223,10 @@ fn slab_triangle_and_orbit_drtp2() {
     // Regression guard: 2× the 7.8 W/m² measured when written (kink smoothing over r Δt = 20 s dominates).
     assert!(rms < 16.0, "triangle rms {rms}");
     // Back thermocouple only.
-    let cfg_b = BeckConfig { use_front: false, ..cfg };
+    let cfg_b = BeckConfig {
+        use_front: false,
+        ..cfg
+    };
     let est = invert::<11, 16>(&spec, cfg_b, &data, false);
     let (rms_b, _) = errors(&est, &triangle, dt, 50.0, 650.0);
     std::eprintln!("drtp2 triangle (back only): rms {rms_b:.2}");
@@ -295,9 +304,7 @@ fn state_fits_in_2_kib_and_r_follows_sigma() {
     std::eprintln!("size_of SequentialBeck<f32, 11, 32> = {n} bytes");
     assert!(n <= 2048, "{n} bytes");
     let spec = drtp1();
-    let r = |s: f64| {
-        choose_future_steps::<f64, 1, 64>(&spec, BeckConfig::new(&spec, 1.0, s, 1), 300.0, 5.0).unwrap()
-    };
+    let r = |s: f64| choose_future_steps::<f64, 1, 64>(&spec, BeckConfig::new(&spec, 1.0, s, 1), 300.0, 5.0).unwrap();
     let (r1, r2) = (r(0.02), r(0.08));
     std::eprintln!("r(σ=0.02) = {r1}, r(σ=0.08) = {r2}");
     // Open-loop σ_q ∝ σ_T r^{-3/2} would give r ∝ σ_T^{2/3}, ×2.5 for ×4 in σ_T; the state feedback

@@ -166,7 +166,12 @@ mod tests {
         let th = (-c0 + (c0 * c0 + 2.0 * c1 * rhs).sqrt()) / c1;
         // With no radiation the sub-step rule falls back to one RK4 step per call; RK4 error on this smooth
         // quadratic-root solution is ~1e-9 K, so 1e-6 K is a safe bound.
-        assert!((p.temp_k() - ZERO_CELSIUS_K - th).abs() < 1e-6, "{} vs {}", p.temp_k() - ZERO_CELSIUS_K, th);
+        assert!(
+            (p.temp_k() - ZERO_CELSIUS_K - th).abs() < 1e-6,
+            "{} vs {}",
+            p.temp_k() - ZERO_CELSIUS_K,
+            th
+        );
     }
 
     #[test]
@@ -177,7 +182,10 @@ mod tests {
         let mut p = LumpedPlate::<f64>::new(&spec, t0).unwrap();
         let mut absorbed = 0.0;
         for k in 0..300 {
-            let (qa, qb) = (1300.0 * (k % 60 < 35) as u8 as f64, 1300.0 * ((k + 1) % 60 < 35) as u8 as f64);
+            let (qa, qb) = (
+                1300.0 * (k % 60 < 35) as u8 as f64,
+                1300.0 * ((k + 1) % 60 < 35) as u8 as f64,
+            );
             p.advance(10.0, qa, qb).unwrap();
             absorbed += 0.5 * (qa + qb) * 10.0;
         }

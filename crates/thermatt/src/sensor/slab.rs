@@ -61,7 +61,11 @@ pub(crate) fn thomas<T: RealField + Copy, const N: usize, const K: usize>(
     let mut cp = [T::zero(); N];
     let mut inv_m = [T::zero(); N];
     let mut prev_cp = T::zero();
-    for (((cp, inv), (&a, &b)), &c) in cp.iter_mut().zip(inv_m.iter_mut()).zip(sub.iter().zip(diag.iter())).zip(sup)
+    for (((cp, inv), (&a, &b)), &c) in cp
+        .iter_mut()
+        .zip(inv_m.iter_mut())
+        .zip(sub.iter().zip(diag.iter()))
+        .zip(sup)
     {
         let m = b - a * prev_cp;
         if m == T::zero() || !m.is_finite() {
@@ -121,7 +125,11 @@ impl<T: RealField + Copy, const N: usize> SlabModel<T, N> {
     /// backward Euler (first order, L-stable). The online inverse uses θ = 1.
     pub fn with_theta(mut self, theta: T) -> Self {
         let half: T = convert(0.5);
-        self.theta = if theta.is_finite() { theta.max(half).min(T::one()) } else { half };
+        self.theta = if theta.is_finite() {
+            theta.max(half).min(T::one())
+        } else {
+            half
+        };
         self
     }
 
@@ -168,7 +176,8 @@ impl<T: RealField + Copy, const N: usize> SlabModel<T, N> {
     pub(crate) fn coefficients(&self, u_k: &[T; N]) -> Coeffs<T, N> {
         let m = &self.spec.material;
         let half: T = convert(0.5);
-        let cap = core::array::from_fn(|i| at(&self.width_m, i, T::zero()) * m.heat_capacity_j_m3k(at(u_k, i, T::one())));
+        let cap =
+            core::array::from_fn(|i| at(&self.width_m, i, T::zero()) * m.heat_capacity_j_m3k(at(u_k, i, T::one())));
         // λ_{i+1/2} at the face temperature ½(T_i + T_{i+1}).
         let face: [T; N] = core::array::from_fn(|i| {
             if i + 1 < N {
@@ -229,7 +238,7 @@ impl<T: RealField + Copy, const N: usize> SlabModel<T, N> {
     /// (excluding emission) and θ-weighted extra back-face loss `q_back_w_m2`.
     ///
     /// `guess` seeds the Picard iteration (use `u_k` if nothing better is known); at most `max_iter` iterations,
-    /// stopping when the largest change is below `tol_k`. Returns the new profile and the iteration count.
+    /// stopping when the largest change is below 16 ulp at 300 K. Returns the new profile and the iteration count.
     pub(crate) fn nonlinear_step(
         &self,
         u_k: &[T; N],
@@ -238,8 +247,8 @@ impl<T: RealField + Copy, const N: usize> SlabModel<T, N> {
         q_front_w_m2: T,
         q_back_w_m2: T,
         max_iter: usize,
-        tol_k: T,
     ) -> Result<([T; N], usize), SensorError> {
+        let tol_k = picard_tol::<T>();
         let half: T = convert(0.5);
         let four: T = convert(4.0);
         let three: T = convert(3.0);
@@ -409,7 +418,6 @@ impl<T: RealField + Copy, const N: usize> Slab<T, N> {
             w(q_abs_start_w_m2, q_abs_end_w_m2),
             w(q_back_start_w_m2, q_back_end_w_m2),
             Self::MAX_PICARD,
-            picard_tol(),
         )?;
         self.temps_k = next;
         self.last_iterations = it;
@@ -422,10 +430,10 @@ impl<T: RealField + Copy, const N: usize> Slab<T, N> {
 mod tests {
     extern crate std;
     use super::*;
-    use std::eprintln;
     use crate::sensor::coating::Coating;
     use crate::sensor::material::Material;
     use crate::sensor::preset::{drtp2, SensorSpec};
+    use std::eprintln;
 
     /// A constant-property, non-radiating 3 mm plate (OTM-931 at 20 °C values), for exact solutions.
     fn linear_plate() -> SensorSpec {
@@ -472,7 +480,8 @@ mod tests {
         let mut s = Slab::<f64, N>::new(&linear_plate(), T0).unwrap();
         let dt = t_end / steps as f64;
         for k in 0..steps {
-            s.advance(dt, q(k as f64 * dt), q((k + 1) as f64 * dt), 0.0, 0.0).unwrap();
+            s.advance(dt, q(k as f64 * dt), q((k + 1) as f64 * dt), 0.0, 0.0)
+                .unwrap();
         }
         s
     }
@@ -599,7 +608,12 @@ mod tests {
         // The 3 mm ceramic is nearly isothermal at these time scales: back−front difference q d/(2λ) ≈ 0.1 K,
         // so N = 1 and N = 21 back temperatures agree within 0.2 K.
         assert!((a.back_k() - c.back_k()).abs() < 0.2, "{} {}", a.back_k(), c.back_k());
-        assert!((b.back_k() as f64 - c.back_k()).abs() < 0.05, "{} {}", b.back_k(), c.back_k());
+        assert!(
+            (b.back_k() as f64 - c.back_k()).abs() < 0.05,
+            "{} {}",
+            b.back_k(),
+            c.back_k()
+        );
         assert!(c.front_k() > c.back_k(), "{} {}", c.front_k(), c.back_k());
         let mid = c.temperature_at(1.5e-3);
         assert!(mid < c.front_k() && mid > c.back_k());
