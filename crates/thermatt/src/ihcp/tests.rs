@@ -301,7 +301,15 @@ fn flags_and_rejections() {
 #[test]
 fn state_fits_in_2_kib_and_r_follows_sigma() {
     let n = core::mem::size_of::<SequentialBeck<f32, 11, 32>>();
-    std::eprintln!("size_of SequentialBeck<f32, 11, 32> = {n} bytes");
+    std::eprintln!(
+        "size_of: SequentialBeck<f32, 11, 32> = {n}, <f32, 11, 16> = {}, LumpedBeck<f32, 16> = {}, \
+         <f64, 11, 16> = {}, <f64, 11, 64> = {}, LumpedBeck<f64, 16> = {} bytes",
+        core::mem::size_of::<SequentialBeck<f32, 11, 16>>(),
+        core::mem::size_of::<LumpedBeck<f32, 16>>(),
+        core::mem::size_of::<SequentialBeck<f64, 11, 16>>(),
+        core::mem::size_of::<SequentialBeck<f64, 11, 64>>(),
+        core::mem::size_of::<LumpedBeck<f64, 16>>(),
+    );
     assert!(n <= 2048, "{n} bytes");
     let spec = drtp1();
     let r = |s: f64| choose_future_steps::<f64, 1, 64>(&spec, BeckConfig::new(&spec, 1.0, s, 1), 300.0, 5.0).unwrap();
