@@ -4,7 +4,7 @@
 //! to `docs/ihcp/` (plotted by `docs/ihcp/plot_ihcp.py`) and prints the Markdown tables pasted into the doc.
 #![allow(missing_docs)]
 
-use std::fmt::Write as _;
+use core::fmt::Write as _;
 use thermatt::ihcp::{choose_future_steps, BeckConfig, Sample, SequentialBeck};
 use thermatt::sensor::material::ZERO_CELSIUS_K;
 use thermatt::sensor::{drtp1, drtp2, SensorSpec, STEFAN_BOLTZMANN_W_M2K4};

@@ -61,7 +61,7 @@ fn cholesky(a: &mut [f64], n: usize) -> Result<(), String> {
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(format!("normal matrix not positive definite at {j}"));
         }
         let d = d.sqrt();
@@ -101,7 +101,7 @@ pub fn tikhonov(spec: &SensorSpec, t_s: &[f64], y_k: &[f64], sigma_k: f64) -> Re
     if m < 3 || t_s.len() != m {
         return Err("need at least three readings with matching times".into());
     }
-    if !(sigma_k > 0.0) {
+    if sigma_k.is_nan() || sigma_k <= 0.0 {
         return Err("the discrepancy principle needs sigma > 0".into());
     }
     let k = m - 1;
@@ -170,9 +170,9 @@ pub fn tikhonov(spec: &SensorSpec, t_s: &[f64], y_k: &[f64], sigma_k: f64) -> Re
             // Linearised residual: r − J (x − q).
             let dq: Vec<f64> = x.iter().zip(&q).map(|(a, b)| a - b).collect();
             let mut res = 0.0;
-            for row in 0..k {
+            for (row, &r_row) in r.iter().enumerate() {
                 let jd: f64 = (0..=row).map(|c| jac(row, c) * dq[c]).sum();
-                res += (r[row] - jd).powi(2);
+                res += (r_row - jd).powi(2);
             }
             Ok((x, res))
         };

@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::RealField;
-use std::hint::black_box;
+use core::hint::black_box;
 use thermatt::ihcp::{BeckConfig, Sample, SequentialBeck};
 use thermatt::sensor::{drtp1, drtp2, SensorSpec};
 

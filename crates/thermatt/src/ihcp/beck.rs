@@ -590,8 +590,9 @@ impl<T: RealField + Copy, const N: usize, const R: usize> SequentialBeck<T, N, R
 
 /// The smallest r ∈ 1..=R whose predicted σ_q at `temp_k` is ≤ `target_sigma_w_m2`, or R if none is.
 ///
-/// This is how the regularisation follows from σ_T: σ_q(r) ≈ σ_T (C/Δt) √(6/(r(r+1)(2r+1))) · (feedback
-/// factor) for the lumped plate, so halving σ_T lowers r by a factor ≈ 2^{2/3}.
+/// This is how the regularisation follows from σ_T: σ_q(r) = κ(r) σ_T with κ ≈ (C/Δt) √(6/(r(r+1)(2r+1)))
+/// open loop for the lumped plate, falling nearer r^{-2} with the state feedback; halving σ_T lowers r by a
+/// factor between 2^{1/2} and 2^{2/3}.
 pub fn choose_future_steps<T: RealField + Copy, const N: usize, const R: usize>(
     spec: &SensorSpec,
     cfg: BeckConfig,

@@ -316,7 +316,7 @@ fn state_fits_in_2_kib_and_r_follows_sigma() {
     let (r1, r2) = (r(0.02), r(0.08));
     std::eprintln!("r(σ=0.02) = {r1}, r(σ=0.08) = {r2}");
     // Open-loop σ_q ∝ σ_T r^{-3/2} would give r ∝ σ_T^{2/3}, ×2.5 for ×4 in σ_T; the state feedback
-    // (e ← e + Δt δq / C) adds low-frequency noise that flattens the exponent to ≈ ½ (×2 measured).
+    // (e ← e + Δt δq / C) takes noise back out, κ falls ≈ r^{-2} and r ∝ σ_T^{1/2} (×2 measured).
     // Band 1.6–3.2 covers both exponents; r must grow with σ_T.
     let ratio = r2 as f64 / r1 as f64;
     assert!((1.6..=3.2).contains(&ratio), "r {r1} → {r2}");

@@ -13,7 +13,7 @@ pub struct Coating {
     pub range_k: [f64; 2],
 }
 
-/// ЭКОМ-2 black enamel, Table 4.9 (specification TU 2313-394-56897835-2005 [64], measured column): A_S = 0.96,
+/// ЭКОМ-2 black enamel, Table 4.9 (specification TU 2313-394-56897835-2005 \[64\], measured column): A_S = 0.96,
 /// ε = 0.92, rated −150…+150 °C (item 11). The value used in every simulation of the dissertation.
 pub const EKOM2: Coating = Coating {
     name: "EKOM-2 black enamel",

@@ -145,7 +145,7 @@ impl Material {
     }
 }
 
-/// Table 4.10 (after [24]), copper specific heat: rows `[T (K), c (J/(kg·K))]`; the table gives kJ/(kg·K).
+/// Table 4.10 (after \[24\]), copper specific heat: rows `[T (K), c (J/(kg·K))]`; the table gives kJ/(kg·K).
 pub const COPPER_SPECIFIC_HEAT_TABLE_4_10: [[f64; 2]; 7] = [
     [83.0, 259.0],
     [293.0, 381.0],
@@ -156,7 +156,7 @@ pub const COPPER_SPECIFIC_HEAT_TABLE_4_10: [[f64; 2]; 7] = [
     [1356.0, 533.0],
 ];
 
-/// Table 4.10 (after [24]), copper conductivity: rows `[T (K), λ (W/(m·K))]`.
+/// Table 4.10 (after \[24\]), copper conductivity: rows `[T (K), λ (W/(m·K))]`.
 pub const COPPER_CONDUCTIVITY_TABLE_4_10: [[f64; 2]; 6] = [
     [83.0, 480.0],
     [293.0, 395.0],
@@ -192,7 +192,7 @@ pub const COPPER_DRTP1: Material = Material {
     conductivity_scale: 1.0,
 };
 
-/// Table 4.11 (material passport [56]), OTM-931 conductivity: rows `[T (K), λ (W/(m·K))]` at 20, 100, 500, 800,
+/// Table 4.11 (material passport \[56\]), OTM-931 conductivity: rows `[T (K), λ (W/(m·K))]` at 20, 100, 500, 800,
 /// 1100 °C (stated ±10 %).
 pub const OTM931_CONDUCTIVITY_TABLE_4_11: [[f64; 2]; 5] = [
     [ZERO_CELSIUS_K + 20.0, 20.9],
@@ -202,7 +202,7 @@ pub const OTM931_CONDUCTIVITY_TABLE_4_11: [[f64; 2]; 5] = [
     [ZERO_CELSIUS_K + 1100.0, 9.0],
 ];
 
-/// Table 4.11 (material passport [56]), OTM-931 specific heat: rows `[T (K), c (J/(kg·K))]`; the table gives
+/// Table 4.11 (material passport \[56\]), OTM-931 specific heat: rows `[T (K), c (J/(kg·K))]`; the table gives
 /// J/(g·K) (stated ±10 %).
 pub const OTM931_SPECIFIC_HEAT_TABLE_4_11: [[f64; 2]; 5] = [
     [ZERO_CELSIUS_K + 20.0, 690.0],
