@@ -5,9 +5,9 @@
 //! least squares, nonlinear state advance).
 #![allow(missing_docs)]
 
+use core::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::RealField;
-use core::hint::black_box;
 use thermatt::ihcp::{BeckConfig, Sample, SequentialBeck};
 use thermatt::sensor::{drtp1, drtp2, SensorSpec};
 

@@ -612,3 +612,60 @@ pub fn choose_future_steps<T: RealField + Copy, const N: usize, const R: usize>(
     }
     Ok(R)
 }
+
+/// Largest r of [`PlateEstimator`].
+pub const PLATE_R_MAX: usize = 16;
+/// Nodes of [`PlateEstimator`]'s thick-plate model (Δx = 0.3 mm for ДРТП-2).
+pub const PLATE_SLAB_NODES: usize = 11;
+
+/// The estimator a preset calls for, behind one type: lumped (N = 1) for a plate thermocouple (ДРТП-1), 11-node
+/// 1-D for front/back thermocouples (ДРТП-2); both with r ≤ [`PLATE_R_MAX`].
+#[derive(Debug, Clone, Copy)]
+pub enum PlateEstimator<T> {
+    /// Thin isothermal plate.
+    Lumped(LumpedBeck<T, PLATE_R_MAX>),
+    /// Thick plate with conduction.
+    Slab(SequentialBeck<T, PLATE_SLAB_NODES, PLATE_R_MAX>),
+}
+
+impl<T: RealField + Copy> PlateEstimator<T> {
+    /// Picks the model from `spec.thermocouples`.
+    pub fn new(spec: &SensorSpec, cfg: BeckConfig) -> Result<Self, IhcpError> {
+        Ok(match spec.thermocouples {
+            Thermocouples::Plate => PlateEstimator::Lumped(SequentialBeck::new(spec, cfg)?),
+            Thermocouples::FrontAndBack => PlateEstimator::Slab(SequentialBeck::new(spec, cfg)?),
+        })
+    }
+
+    /// Feeds one sample (see [`SequentialBeck::push`]).
+    pub fn push(&mut self, sample: Sample<T>) -> PushOutcome<T> {
+        match self {
+            PlateEstimator::Lumped(e) => e.push(sample),
+            PlateEstimator::Slab(e) => e.push(sample),
+        }
+    }
+
+    /// Latency (r − ½) Δt (s).
+    pub fn latency_s(&self) -> f64 {
+        match self {
+            PlateEstimator::Lumped(e) => e.latency_s(),
+            PlateEstimator::Slab(e) => e.latency_s(),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &BeckConfig {
+        match self {
+            PlateEstimator::Lumped(e) => e.config(),
+            PlateEstimator::Slab(e) => e.config(),
+        }
+    }
+
+    /// Forgets all samples.
+    pub fn reset(&mut self) {
+        match self {
+            PlateEstimator::Lumped(e) => e.reset(),
+            PlateEstimator::Slab(e) => e.reset(),
+        }
+    }
+}

@@ -26,7 +26,10 @@ use crate::sensor::SensorError;
 
 pub mod beck;
 
-pub use beck::{choose_future_steps, BeckConfig, FluxEstimate, LumpedBeck, PushOutcome, Sample, SequentialBeck};
+pub use beck::{
+    choose_future_steps, BeckConfig, FluxEstimate, LumpedBeck, PlateEstimator, PushOutcome, Sample, SequentialBeck,
+    PLATE_R_MAX, PLATE_SLAB_NODES,
+};
 
 /// Bit flags describing a sample or an estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

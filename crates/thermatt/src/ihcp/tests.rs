@@ -321,3 +321,61 @@ fn state_fits_in_2_kib_and_r_follows_sigma() {
     let ratio = r2 as f64 / r1 as f64;
     assert!((1.6..=3.2).contains(&ratio), "r {r1} → {r2}");
 }
+
+#[test]
+fn known_leak_is_modelled_unknown_leak_biases() {
+    // drtp1 with G = 0.02 W/K to a 250 K structure (h = G/A = 22 W/(m²K)): truth RK4 with the leak.
+    let leaky = drtp1().with_leak(0.02, 250.0).unwrap();
+    let q = |_t: f64| 800.0;
+    let data = corrupt(&simulate(&leaky, &q, 1.0, 1500, 300.0), 0.05, 0.0, 7);
+    let cfg = BeckConfig::new(&leaky, 1.0, 0.05, 10);
+    let with = invert::<1, 16>(&leaky, cfg, &data, false);
+    let without = invert::<1, 16>(&drtp1(), cfg, &data, false);
+    let mean = |v: &[(f64, f64, f64, Flags)]| {
+        let t: Vec<_> = v.iter().filter(|e| e.0 > 500.0).collect();
+        t.iter().map(|e| e.1).sum::<f64>() / t.len() as f64
+    };
+    let (mw, mo) = (mean(&with), mean(&without));
+    std::eprintln!("leak: modelled {mw:.2}, ignored {mo:.2} W/m²");
+    // Modelled: unbiased to 3 standard errors of the mean (σ_q ≈ 2.3 W/m² over ~100 independent windows:
+    // 0.7 W/m²) plus 1 W/m² for RK4-vs-backward-Euler model difference, rounded up to 2.
+    assert!((mw - 800.0).abs() < 2.0, "{mw}");
+    // Ignored: the estimate misses h (T − T_s) ≈ 22 · (T − 250) W/m², ≈ 500 W/m² at the T ≈ 273 K the leaky
+    // plate settles to; 100 W/m² is a safe lower bound.
+    assert!(800.0 - mo > 100.0, "{mo}");
+}
+
+#[test]
+fn plate_estimator_picks_the_model() {
+    let e1 = PlateEstimator::<f32>::new(&drtp1(), BeckConfig::new(&drtp1(), 1.0, 0.05, 5)).unwrap();
+    let e2 = PlateEstimator::<f32>::new(&drtp2(), BeckConfig::new(&drtp2(), 2.0, 0.05, 5)).unwrap();
+    assert!(matches!(e1, PlateEstimator::Lumped(_)));
+    assert!(matches!(e2, PlateEstimator::Slab(_)));
+    assert_eq!(e2.latency_s(), 9.0);
+    assert!(core::mem::size_of::<PlateEstimator<f32>>() <= 2048);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Arbitrary samples (NaN, ±∞, wild temperatures, backwards time) never panic and never yield a
+    /// non-finite estimate.
+    #[test]
+    fn push_never_panics_or_leaks_nan(
+        samples in proptest::collection::vec(
+            (proptest::prelude::any::<f64>(), proptest::prelude::any::<f64>(), proptest::prelude::any::<bool>()),
+            1..60,
+        )
+    ) {
+        let spec = drtp2();
+        let mut e = PlateEstimator::<f64>::new(&spec, BeckConfig::new(&spec, 1.0, 0.05, 3)).unwrap();
+        let mut t = 0.0;
+        for (dt, temp, smooth) in samples {
+            // Half the samples are plausible (so estimates are produced), half arbitrary.
+            let (ts, tk) = if smooth { t += 1.0; (t, 290.0 + (temp % 2.0).abs()) } else { (t + dt, temp) };
+            let o = e.push(Sample { t_s: ts, temp_k: tk, front_k: Some(tk) });
+            if let Some(est) = o.estimate {
+                proptest::prop_assert!(est.absorbed_flux_w_m2.is_finite() && est.sigma_w_m2.is_finite());
+            }
+        }
+    }
+}
