@@ -270,6 +270,62 @@ fn sweep(md: &mut String) {
     }
 }
 
+/// Online versus batch at a realistic noise level (ДРТП-2, back thermocouple, triangle and orbit).
+fn online_vs_batch(md: &mut String) {
+    let _ = writeln!(
+        md,
+        "| flux | Δt (s) | σ_T (K) | online r | online RMS / peak (W/m²) | batch RMS / peak (W/m²) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let spec = drtp2();
+    let tri = |t: f64| {
+        if !(100.0..=500.0).contains(&t) {
+            0.0
+        } else if t < 300.0 {
+            5.0 * (t - 100.0)
+        } else {
+            5.0 * (500.0 - t)
+        }
+    };
+    let orbit = |t: f64| {
+        let ph = (t % 5400.0) / 5400.0;
+        0.92 * 230.0
+            + if ph < 0.62 {
+                0.96 * 1361.0 * (core::f64::consts::PI * ph / 0.62).sin()
+            } else {
+                0.0
+            }
+    };
+    type Flux<'a> = (&'a str, &'a dyn Fn(f64) -> f64, f64, f64);
+    let cases: [Flux; 2] = [("triangle", &tri, 2.0, 700.0), ("orbit", &orbit, 10.0, 6500.0)];
+    for (name, f, dt, dur) in cases {
+        let n = (dur / dt) as usize + 1;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let q: Vec<f64> = t.iter().map(|&x| f(x)).collect();
+        let clean = simulate(&spec, &t, &q, 280.0, 0.0).unwrap();
+        for sigma in [0.02, 0.1] {
+            let mut g = Gauss::new(7);
+            let y: Vec<f64> = clean.iter().map(|p| p.0 + sigma * g.normal()).collect();
+            let (on, r) = online::<11>(&spec, &t, &y, sigma, 5.0);
+            let on2: Vec<(f64, f64)> = on.iter().map(|e| (e.0, e.1)).collect();
+            let mo = metrics(&on2, f, dt, 60.0);
+            let b = tikhonov(&spec, &t, &y, sigma).unwrap();
+            let bt: Vec<(f64, f64)> = b
+                .flux_w_m2
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| (t[k] + dt / 2.0, v))
+                .collect();
+            let mb = metrics(&bt, f, dt, 60.0);
+            let _ = writeln!(
+                md,
+                "| {name} | {dt} | {sigma} | {r} | {:.1} / {:.1} | {:.1} / {:.1} |",
+                mo.rms, mo.peak, mb.rms, mb.peak
+            );
+        }
+    }
+}
+
 fn main() {
     std::fs::create_dir_all(OUT).unwrap();
     let mut md = String::new();
@@ -278,6 +334,11 @@ fn main() {
         "## §3.2.1 reproduction (ДРТП-2, 3 mm OTM-931, Δt = 5 s, back thermocouple)\n"
     );
     study_321(&mut md);
+    let _ = writeln!(
+        md,
+        "\n## Online versus batch at realistic noise (ДРТП-2, back thermocouple)\n"
+    );
+    online_vs_batch(&mut md);
     let _ = writeln!(
         md,
         "\n## Noise-versus-lag sweep (quantum 0.01 K, r chosen for σ_q ≤ 5 W/m²)\n"

@@ -101,6 +101,12 @@ pub fn simulate(
 /// Builds the output table (°C) from a parsed flux table.
 pub fn simulate_table(args: &SimulateSensorArgs, flux: &Table) -> Result<Table, String> {
     let spec = preset::by_name(&args.sensor).ok_or_else(|| format!("unknown sensor `{}`", args.sensor))?;
+    if args.back_leak_fraction != 0.0 && spec.thermocouples != Thermocouples::FrontAndBack {
+        return Err("--back-leak-fraction applies to the 1-D plate (drtp2) only".into());
+    }
+    if !(args.back_leak_fraction.is_finite() && args.noise_c >= 0.0 && args.quantum_c >= 0.0) {
+        return Err("leak fraction must be finite, noise and quantum non-negative".into());
+    }
     let t = flux.values("time_s")?;
     let q = flux.values("absorbed_flux_w_m2")?;
     if !t.windows(2).all(|w| w[1] > w[0]) || t.iter().any(|v| !v.is_finite()) {
