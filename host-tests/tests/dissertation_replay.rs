@@ -5,6 +5,7 @@
 //!   with J tiny against the flux scale) or to a distinct local minimum (see `published_starts_converge`);
 //! * the restart solver with a fixed seed finds the truth;
 //! * case 2.2 (shadow) is solved with yaw held; its pitch and roll match and yaw is reported as undetermined.
+//!
 //! Rotations, not raw angles, are compared (case 1.2 may converge to ψ = ±180°).
 
 use host_tests::{dissertation_cases, expected_starts_deg, expected_str};

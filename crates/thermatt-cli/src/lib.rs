@@ -4,4 +4,6 @@
 //! CLI does.
 
 pub mod commands;
+pub mod csv;
+pub mod ihcp_batch;
 pub mod scenario;

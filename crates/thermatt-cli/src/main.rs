@@ -22,6 +22,10 @@ enum Command {
     Flux(commands::flux::FluxArgs),
     /// Attitude from measured (or simulated) absorbed fluxes.
     Solve(commands::solve::SolveArgs),
+    /// Absorbed flux from a sensor temperature trace (inverse heat conduction).
+    Ihcp(commands::ihcp::IhcpArgs),
+    /// Sensor temperature trace from an absorbed-flux history.
+    SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,8 @@ fn main() -> ExitCode {
         Command::Geometry(a) => commands::geometry::run(a),
         Command::Flux(a) => commands::flux::run(a),
         Command::Solve(a) => commands::solve::run(a),
+        Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
+        Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -23,6 +23,8 @@
 //! | [`shadow`] | the cylindrical-umbra shadow test (1.79) |
 //! | [`epoch`] | one epoch's attitude-independent geometry: B, r̂, Ŝ, γ_S, θ₀, shadow, S |
 //! | [`attitude`] | the least-squares problem (3.5), the conjugate-direction descent and random restarts |
+//! | [`sensor`] | sensor plates: materials, coatings, presets, lumped (1.2) and 1-D (1.4–1.7) forward models |
+//! | [`ihcp`] | online inverse heat conduction: absorbed flux (1.12) from plate temperatures |
 //!
 //! ## Units and conventions
 //!
@@ -44,8 +46,10 @@ pub mod attitude;
 pub mod epoch;
 pub mod flux;
 pub mod frames;
+pub mod ihcp;
 pub mod orbit;
 pub mod planet;
+pub mod sensor;
 pub mod shadow;
 pub mod sun;
 pub mod time;

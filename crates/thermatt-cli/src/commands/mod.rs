@@ -3,6 +3,8 @@
 
 pub mod flux;
 pub mod geometry;
+pub mod ihcp;
+pub mod simulate_sensor;
 pub mod solve;
 
 /// The error of a command: a message for the user. Commands never panic on input.

@@ -1,0 +1,90 @@
+//! The attitude solver on the six-sensor CubeSat, case 2.1 (SPEC §7), noise-free fluxes from the true attitude:
+//!
+//! * a cold determination with 1000 random restarts, f64 and f32, with the default restart pruning and, side by
+//!   side, without it (the ratio of the two is the pruning speed-up);
+//! * one descent from one random start (the median over a fixed set of starts).
+//!
+//! Run: `cargo bench -p thermatt --bench attitude`.
+
+use core::hint::black_box;
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use thermatt::attitude::restarts::random_start;
+use thermatt::attitude::{descend, solve, DescentConfig, PlateModel, Problem, RestartConfig};
+use thermatt::flux::{absorbed, cubesat6, EpochContext, FluxEnvironment, FluxSample, Plate};
+use thermatt::frames::{equatorial_to_orbital, Attitude};
+use thermatt::nalgebra::{convert, RealField, Vector3};
+use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
+
+struct Setup<T> {
+    ctx: EpochContext<T>,
+    plates: [Plate<T>; 6],
+    measured: [T; 6],
+}
+
+fn setup<T: RealField + Copy>() -> Setup<T> {
+    let deg = core::f64::consts::PI / 180.0;
+    let env = FluxEnvironment::for_planet(&Planet::Earth.constants(), SOLAR_CONSTANT_DISSERTATION_W_M2);
+    let b = equatorial_to_orbital(40.0 * deg, 50.0 * deg, 81.0 * deg);
+    let ctx = EpochContext::new(&env, &b, &Vector3::new(1.0, 0.0, 0.0), 6_371e3 + 406.458e3).unwrap();
+    let plates = cubesat6::<T>();
+    let truth = Attitude::from_degrees(convert(50.0), convert(50.0), convert(50.0)).unwrap();
+    let mut out = [FluxSample::<T>::default(); 6];
+    absorbed(&ctx, &plates, &truth, &mut out).unwrap();
+    Setup {
+        ctx,
+        plates,
+        measured: out.map(|s| s.absorbed_w_m2),
+    }
+}
+
+fn bench_solve<T: RealField + Copy>(c: &mut Criterion, name: &str, prune: bool) {
+    let s = setup::<T>();
+    let model = PlateModel::new(&s.ctx, &s.plates);
+    let problem = Problem::new(&model, &s.measured).unwrap();
+    let cfg = RestartConfig::<T> {
+        prune_ratio: if prune {
+            RestartConfig::<T>::default().prune_ratio
+        } else {
+            None
+        },
+        ..RestartConfig::default()
+    };
+    let mut group = c.benchmark_group("cold determination");
+    group.sample_size(20);
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+            black_box(solve(black_box(&problem), &cfg, &[], &mut rng).unwrap())
+        })
+    });
+    group.finish();
+}
+
+fn bench_descent(c: &mut Criterion) {
+    let s = setup::<f64>();
+    let model = PlateModel::new(&s.ctx, &s.plates);
+    let problem = Problem::new(&model, &s.measured).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    let mut starts: Vec<Attitude<f64>> = (0..101).map(|_| random_start(&mut rng, true)).collect();
+    // The start whose descent takes the median number of iterations.
+    let cfg = DescentConfig::default();
+    starts.sort_by_key(|st| descend(&problem, st, &cfg).unwrap().iterations);
+    let median = starts[50];
+    let iterations = descend(&problem, &median, &cfg).unwrap().iterations;
+    c.bench_function(
+        &format!("one descent, median start ({iterations} iterations), f64"),
+        |b| b.iter(|| black_box(descend(black_box(&problem), &median, &cfg).unwrap())),
+    );
+}
+
+fn benches(c: &mut Criterion) {
+    bench_solve::<f64>(c, "1000 restarts, f64, pruned", true);
+    bench_solve::<f64>(c, "1000 restarts, f64, unpruned", false);
+    bench_solve::<f32>(c, "1000 restarts, f32, pruned", true);
+    bench_descent(c);
+}
+
+criterion_group!(attitude, benches);
+criterion_main!(attitude);
