@@ -6,4 +6,5 @@
 pub mod commands;
 pub mod csv;
 pub mod ihcp_batch;
+pub mod random_geometry;
 pub mod scenario;

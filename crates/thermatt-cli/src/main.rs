@@ -22,6 +22,8 @@ enum Command {
     Flux(commands::flux::FluxArgs),
     /// Attitude from measured (or simulated) absorbed fluxes.
     Solve(commands::solve::SolveArgs),
+    /// Success rate of the restart solver against the number of restarts, on random geometries.
+    RestartStudy(commands::restart_study::RestartStudyArgs),
     /// Absorbed flux from a sensor temperature trace (inverse heat conduction).
     Ihcp(commands::ihcp::IhcpArgs),
     /// Sensor temperature trace from an absorbed-flux history.
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
         Command::Geometry(a) => commands::geometry::run(a),
         Command::Flux(a) => commands::flux::run(a),
         Command::Solve(a) => commands::solve::run(a),
+        Command::RestartStudy(a) => commands::restart_study::run(a),
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
     };
