@@ -22,6 +22,8 @@ enum Command {
     Flux(commands::flux::FluxArgs),
     /// Attitude from measured (or simulated) absorbed fluxes.
     Solve(commands::solve::SolveArgs),
+    /// Where each published starting point of the dissertation's cases converges.
+    Replay(commands::replay::ReplayArgs),
     /// Success rate of the restart solver against the number of restarts, on random geometries.
     RestartStudy(commands::restart_study::RestartStudyArgs),
     /// Absorbed flux from a sensor temperature trace (inverse heat conduction).
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Geometry(a) => commands::geometry::run(a),
         Command::Flux(a) => commands::flux::run(a),
         Command::Solve(a) => commands::solve::run(a),
+        Command::Replay(a) => commands::replay::run(a),
         Command::RestartStudy(a) => commands::restart_study::run(a),
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),

@@ -199,10 +199,23 @@ struct Accepted<T> {
     kind: StepKind,
 }
 
-fn moved<T: RealField + Copy>(a: &Attitude<T>, step: &Vector3<T>) -> Result<Attitude<T>, AttitudeError> {
-    Attitude::new(a.pitch + step.x, a.yaw + step.y, a.roll + step.z)
+/// Takes a step and reduces the angles into range (Fig. 2.1).
+///
+/// With yaw held, the pitch equivalence may add π to yaw; the held value is then restored. This keeps "yaw held at
+/// 0" literal, and it leaves J unchanged where the solver holds yaw: in shadow only the body-frame nadir,
+/// R_x(γ) R_z(ϑ) (0, −1, 0), is seen, and it does not depend on ψ.
+fn moved<T: RealField + Copy>(
+    a: &Attitude<T>,
+    step: &Vector3<T>,
+    free: [bool; 3],
+) -> Result<Attitude<T>, AttitudeError> {
+    let mut x = Attitude::new(a.pitch + step.x, a.yaw + step.y, a.roll + step.z)
         .map(|x| x.reduced())
-        .map_err(|_| AttitudeError::NonFiniteStep)
+        .map_err(|_| AttitudeError::NonFiniteStep)?;
+    if !free[1] {
+        x.yaw = a.yaw;
+    }
+    Ok(x)
 }
 
 /// Runs one descent from `start`.
@@ -243,7 +256,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
         let mut accepted: Option<Accepted<T>> = None;
         let vector = vector_step(&ev, &p, free);
         if let Some(step) = vector {
-            let trial = moved(&x, &step)?;
+            let trial = moved(&x, &step, free)?;
             evaluations += 1;
             if let Ok(te) = problem.evaluate(&trial) {
                 if te.cost < ev.cost || config.faithful_steps {
@@ -262,7 +275,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
             let mut mu: T = mu_start;
             for _ in 0..MAX_DAMPING_TRIES {
                 if let Some(step) = damped_step(&ev, mu, free) {
-                    let trial = moved(&x, &step)?;
+                    let trial = moved(&x, &step, free)?;
                     evaluations += 1;
                     if let Ok(te) = problem.evaluate(&trial) {
                         if te.cost < ev.cost {
@@ -287,7 +300,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
                 let mut t = ev.cost / gn2;
                 for _ in 0..MAX_BACKTRACKS {
                     let step = -g * t;
-                    let trial = moved(&x, &step)?;
+                    let trial = moved(&x, &step, free)?;
                     evaluations += 1;
                     if let Ok(te) = problem.evaluate(&trial) {
                         if te.cost < ev.cost {
@@ -319,7 +332,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
                         if let Some(c) = step.get_mut(axis) {
                             *c = h * sign;
                         }
-                        let trial = moved(&x, &step)?;
+                        let trial = moved(&x, &step, free)?;
                         evaluations += 1;
                         if let Ok(te) = problem.evaluate(&trial) {
                             if te.cost < ev.cost {
