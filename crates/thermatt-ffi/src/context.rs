@@ -1,0 +1,376 @@
+//! The context the caller's storage holds, and the safe Rust behind each C call.
+
+use crate::status::thermatt_status as S;
+use crate::types::*;
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use thermatt::attitude::{self, AttitudeError, PlateModel, Problem, RestartConfig, StopReason};
+use thermatt::epoch::{EpochError, EpochGeometry};
+use thermatt::flux::{AlbedoModel, EpochContext, FluxEnvironment, FluxError, Plate};
+use thermatt::nalgebra::{convert, Vector3};
+use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError, OrbitState, TleOrbit};
+use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
+use thermatt::sun::{FluxDistance, SunModel};
+use thermatt::time::UtcEpoch;
+
+/// The computation precision: f32 on the Cortex-M4F (single-precision FPU), f64 on the host.
+#[cfg(target_os = "none")]
+pub type Real = f32;
+/// The computation precision: f32 on the Cortex-M4F (single-precision FPU), f64 on the host.
+#[cfg(not(target_os = "none"))]
+pub type Real = f64;
+
+/// Marks an initialised context.
+pub const MAGIC: u32 = 0x7468_6d74; // "thmt"
+
+// No heap: the larger variant is stored inline on purpose (the context lives in caller storage).
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone)]
+enum Orbit {
+    Kepler(KeplerOrbit),
+    Tle(TleOrbit),
+}
+
+#[derive(Clone, Copy)]
+enum Position {
+    ArgLatitude(f64),
+    TimeSinceNode(f64),
+}
+
+/// Everything a context holds. Lives in the caller's storage; never moved after `init`.
+pub struct Context {
+    magic: u32,
+    orbit: Option<Orbit>,
+    position: Option<Position>,
+    sun: Option<SunModel>,
+    utc: Option<UtcEpoch>,
+    plates: [Plate<Real>; THERMATT_MAX_SENSORS],
+    plate_count: usize,
+    measured: [Real; THERMATT_MAX_SENSORS],
+    measured_count: usize,
+    result: Option<thermatt_result>,
+}
+
+fn orbit_status(e: OrbitError) -> S {
+    match e {
+        OrbitError::NonFinite { .. } => S::NonFinite,
+        OrbitError::TleParse { .. }
+        | OrbitError::TleEpoch { .. }
+        | OrbitError::TleElements { .. }
+        | OrbitError::TlePropagation { .. }
+        | OrbitError::TleTooFarFromEpoch { .. }
+        | OrbitError::TleInsidePlanet { .. }
+        | OrbitError::TleDegenerateState { .. }
+        | OrbitError::TleRequiresEarth { .. } => S::BadTle,
+        _ => S::BadOrbit,
+    }
+}
+
+fn finite(values: &[f64]) -> Result<(), S> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(S::NonFinite)
+    }
+}
+
+impl Context {
+    /// A fresh context: nothing set.
+    pub fn new() -> Self {
+        let placeholder = thermatt::flux::cubesat6::<Real>()[0];
+        Context {
+            magic: MAGIC,
+            orbit: None,
+            position: None,
+            sun: None,
+            utc: None,
+            plates: [placeholder; THERMATT_MAX_SENSORS],
+            plate_count: 0,
+            measured: [0.0; THERMATT_MAX_SENSORS],
+            measured_count: 0,
+            result: None,
+        }
+    }
+
+    /// `true` if the magic number is intact.
+    pub fn is_initialised(&self) -> bool {
+        self.magic == MAGIC
+    }
+
+    /// Sets a Keplerian orbit.
+    pub fn set_orbit_kepler(&mut self, k: &thermatt_kepler) -> Result<(), S> {
+        finite(&[
+            k.perigee_altitude_km,
+            k.apogee_altitude_km,
+            k.raan_deg,
+            k.inclination_deg,
+            k.arg_perigee_deg,
+        ])?;
+        let el = OrbitElements::from_km_deg(
+            k.perigee_altitude_km,
+            k.apogee_altitude_km,
+            k.raan_deg,
+            k.inclination_deg,
+            k.arg_perigee_deg,
+        );
+        let orbit = KeplerOrbit::new(el, &Planet::Earth.constants()).map_err(orbit_status)?;
+        self.orbit = Some(Orbit::Kepler(orbit));
+        self.result = None;
+        Ok(())
+    }
+
+    /// Sets a TLE orbit.
+    pub fn set_orbit_tle(&mut self, line1: &[u8], line2: &[u8]) -> Result<(), S> {
+        let tle = TleOrbit::from_lines(line1, line2).map_err(orbit_status)?;
+        self.orbit = Some(Orbit::Tle(tle));
+        self.result = None;
+        Ok(())
+    }
+
+    /// Sets the position by argument of latitude (deg).
+    pub fn set_arg_latitude(&mut self, u_deg: f64) -> Result<(), S> {
+        finite(&[u_deg])?;
+        self.position = Some(Position::ArgLatitude(u_deg.to_radians()));
+        self.result = None;
+        Ok(())
+    }
+
+    /// Sets the position by time since the ascending node (s).
+    pub fn set_time_since_node(&mut self, t_s: f64) -> Result<(), S> {
+        finite(&[t_s])?;
+        self.position = Some(Position::TimeSinceNode(t_s));
+        self.result = None;
+        Ok(())
+    }
+
+    /// The dissertation's Sun model.
+    pub fn set_sun_equinox(&mut self, days: f64) -> Result<(), S> {
+        finite(&[days])?;
+        self.sun = Some(SunModel::Equinox {
+            days_since_vernal_equinox: days,
+        });
+        self.utc = None;
+        self.result = None;
+        Ok(())
+    }
+
+    /// A UTC epoch: the dated Sun model, and the position of a TLE orbit.
+    pub fn set_utc(&mut self, iso: &str) -> Result<(), S> {
+        let epoch = UtcEpoch::parse_iso8601(iso).map_err(|_| S::BadTime)?;
+        let sun = SunModel::Dated {
+            jd_tt: epoch.julian_date_tt(),
+        };
+        sun.geometry(Planet::Earth).map_err(|_| S::BadTime)?;
+        self.sun = Some(sun);
+        self.utc = Some(epoch);
+        self.result = None;
+        Ok(())
+    }
+
+    /// Sets the sensors.
+    pub fn set_sensors(&mut self, sensors: &[thermatt_sensor]) -> Result<(), S> {
+        if sensors.is_empty() || sensors.len() > THERMATT_MAX_SENSORS {
+            return Err(S::WrongSensorCount);
+        }
+        let mut plates = self.plates;
+        for (slot, s) in plates.iter_mut().zip(sensors) {
+            finite(&[
+                s.normal_body[0],
+                s.normal_body[1],
+                s.normal_body[2],
+                s.absorptivity,
+                s.emissivity,
+            ])?;
+            let n = Vector3::new(
+                convert(s.normal_body[0]),
+                convert(s.normal_body[1]),
+                convert(s.normal_body[2]),
+            );
+            // A zero normal and a coating outside [0, 1] are both range errors at this boundary.
+            *slot =
+                Plate::new(n, convert(s.absorptivity), convert(s.emissivity)).map_err(|_: FluxError| S::OutOfRange)?;
+        }
+        self.plates = plates;
+        self.plate_count = sensors.len();
+        self.measured_count = 0;
+        self.result = None;
+        Ok(())
+    }
+
+    /// Sets a preset sensor set.
+    pub fn set_preset(&mut self, preset: u32) -> Result<(), S> {
+        match preset {
+            p if p == thermatt_preset::Cubesat6 as u32 => {
+                for (slot, p) in self.plates.iter_mut().zip(thermatt::flux::cubesat6::<Real>()) {
+                    *slot = p;
+                }
+                self.plate_count = 6;
+            }
+            _ => return Err(S::UnknownValue),
+        }
+        self.measured_count = 0;
+        self.result = None;
+        Ok(())
+    }
+
+    /// Stores measured absorbed fluxes (W/m²), one per sensor.
+    pub fn push_fluxes(&mut self, fluxes: &[f64]) -> Result<(), S> {
+        if self.plate_count == 0 {
+            return Err(S::WrongOrder);
+        }
+        if fluxes.len() != self.plate_count {
+            return Err(S::WrongSensorCount);
+        }
+        finite(fluxes)?;
+        if fluxes.iter().any(|&q| q < 0.0) {
+            return Err(S::NegativeFlux);
+        }
+        for (slot, &q) in self.measured.iter_mut().zip(fluxes) {
+            *slot = convert(q);
+        }
+        self.measured_count = fluxes.len();
+        self.result = None;
+        Ok(())
+    }
+
+    fn orbit_state(&self) -> Result<OrbitState, S> {
+        match (&self.orbit, self.position, self.utc) {
+            (Some(Orbit::Kepler(k)), Some(Position::ArgLatitude(u)), _) => k.state_at_arg_latitude(u),
+            (Some(Orbit::Kepler(k)), Some(Position::TimeSinceNode(t)), _) => k.state_at_time_since_node(t),
+            (Some(Orbit::Tle(t)), _, Some(epoch)) => t.state_at(&epoch),
+            _ => return Err(S::WrongOrder),
+        }
+        .map_err(orbit_status)
+    }
+
+    /// Builds the epoch context.
+    fn epoch_context(&self, albedo: AlbedoModel) -> Result<(EpochGeometry, EpochContext<Real>), S> {
+        let orbit = self.orbit_state()?;
+        let sun_model = self.sun.ok_or(S::WrongOrder)?;
+        let sun = sun_model.geometry(Planet::Earth).map_err(|_| S::BadTime)?;
+        let distance = match sun_model {
+            SunModel::Equinox { .. } => FluxDistance::Mean,
+            SunModel::Dated { .. } => FluxDistance::Instantaneous,
+        };
+        let g = EpochGeometry::new(Planet::Earth, &orbit, &sun, SOLAR_CONSTANT_DISSERTATION_W_M2, distance).map_err(
+            |e| match e {
+                EpochError::Shadow(_) => S::BadGeometry,
+                EpochError::Sun(_) => S::BadTime,
+            },
+        )?;
+        let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2).with_albedo_model(albedo);
+        let ctx = EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).map_err(|_| S::BadGeometry)?;
+        Ok((g, ctx))
+    }
+
+    /// Solves the dissertation's problem from the stored fluxes; stores and returns the result.
+    pub fn solve(&mut self, options: &thermatt_solve_options) -> Result<(), S> {
+        if self.plate_count == 0 || self.measured_count != self.plate_count {
+            return Err(S::WrongOrder);
+        }
+        let albedo = match options.albedo_model {
+            0 => AlbedoModel::Dissertation,
+            1 => AlbedoModel::Quadrature,
+            _ => return Err(S::UnknownValue),
+        };
+        let (geometry, ctx) = self.epoch_context(albedo)?;
+        let plates = self.plates.get(..self.plate_count).ok_or(S::WrongSensorCount)?;
+        let measured = self.measured.get(..self.measured_count).ok_or(S::WrongSensorCount)?;
+        let model = PlateModel::new(&ctx, plates);
+        let problem = Problem::new(&model, measured).map_err(attitude_status)?;
+        let cfg = RestartConfig::<Real> {
+            restarts: options.restarts as usize,
+            ..RestartConfig::default()
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
+        let sol = attitude::solve(&problem, &cfg, &[], &mut rng).map_err(attitude_status)?;
+        let ev = problem.evaluate(&sol.attitude).map_err(attitude_status)?;
+        #[allow(clippy::useless_conversion)] // Real is f32 on the thumb target
+        let f = |x: Real| f64::from(x);
+        let [p, y, r] = sol.attitude.to_degrees();
+        let q = sol.quaternion;
+        let mut residuals = [0.0; THERMATT_MAX_SENSORS];
+        for (slot, &v) in residuals.iter_mut().zip(ev.residual.iter().take(ev.count)) {
+            *slot = f(v);
+        }
+        let mut candidates = [thermatt_candidate {
+            pitch_deg: 0.0,
+            yaw_deg: 0.0,
+            roll_deg: 0.0,
+            cost_w2_m4: 0.0,
+        }; THERMATT_MAX_CANDIDATES];
+        let mut count = 0u32;
+        for (slot, c) in candidates.iter_mut().zip(sol.candidates()) {
+            let [cp, cy, cr] = c.attitude.to_degrees();
+            *slot = thermatt_candidate {
+                pitch_deg: f(cp),
+                yaw_deg: f(cy),
+                roll_deg: f(cr),
+                cost_w2_m4: f(c.cost),
+            };
+            count += 1;
+        }
+        let result = thermatt_result {
+            pitch_deg: f(p),
+            yaw_deg: f(y),
+            roll_deg: f(r),
+            quaternion_wxyz: [f(q.w), f(q.i), f(q.j), f(q.k)],
+            cost_w2_m4: f(sol.cost),
+            residuals_w_m2: residuals,
+            sensor_count: self.plate_count as u32,
+            sensor_mask: (1u32 << self.plate_count) - 1,
+            yaw_observable: sol.determined[1],
+            planet_negligible: sol.observability.planet_negligible,
+            ambiguous: sol.ambiguous,
+            in_shadow: geometry.in_shadow,
+            stop_reason: match sol.best_descent.stop {
+                StopReason::GradientSmall => thermatt_stop_reason::GradientSmall,
+                StopReason::AnglesStuck => thermatt_stop_reason::AnglesStuck,
+                StopReason::MaxIterations => thermatt_stop_reason::MaxIterations,
+                StopReason::Singular => thermatt_stop_reason::Singular,
+                StopReason::Abandoned => thermatt_stop_reason::Abandoned,
+            },
+            iterations: u32::try_from(sol.iterations).unwrap_or(u32::MAX),
+            restarts: u32::try_from(sol.restarts).unwrap_or(u32::MAX),
+            candidate_count: count,
+            candidates,
+        };
+        if !result_is_finite(&result) {
+            return Err(S::SolverFailed);
+        }
+        self.result = Some(result);
+        Ok(())
+    }
+
+    /// The last result.
+    pub fn result(&self) -> Option<&thermatt_result> {
+        self.result.as_ref()
+    }
+}
+
+impl Default for Context {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn result_is_finite(r: &thermatt_result) -> bool {
+    let scalars = [r.pitch_deg, r.yaw_deg, r.roll_deg, r.cost_w2_m4];
+    scalars
+        .iter()
+        .chain(&r.quaternion_wxyz)
+        .chain(&r.residuals_w_m2)
+        .all(|v| v.is_finite())
+}
+
+fn attitude_status(e: AttitudeError) -> S {
+    match e {
+        AttitudeError::TooFewSensors { .. }
+        | AttitudeError::TooManySensors { .. }
+        | AttitudeError::MeasurementCount { .. } => S::WrongSensorCount,
+        AttitudeError::NonFiniteFlux { .. } => S::NonFinite,
+        AttitudeError::NegativeFlux { .. } => S::NegativeFlux,
+        AttitudeError::NormalsDoNotSpan { .. } => S::SensorsDoNotSpan,
+        _ => S::SolverFailed,
+    }
+}

@@ -1,0 +1,133 @@
+//! The `#[repr(C)]` types of the interface. Angles are degrees, altitudes km, fluxes W/m², times seconds, at the
+//! boundary; every field names its unit and frame.
+
+/// The most sensors a context holds.
+pub const THERMATT_MAX_SENSORS: usize = 16;
+
+/// The most distinct local minima reported in a result.
+pub const THERMATT_MAX_CANDIDATES: usize = 8;
+
+/// Keplerian elements in the dissertation's form (§1.3), in the planet's mean equator and equinox of date.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_kepler {
+    /// Perigee altitude H_π above the mean radius (km).
+    pub perigee_altitude_km: f64,
+    /// Apogee altitude H_a above the mean radius (km); equal to the perigee's for a circular orbit.
+    pub apogee_altitude_km: f64,
+    /// Right ascension of the ascending node Ω (deg).
+    pub raan_deg: f64,
+    /// Inclination i (deg), in [0, 180].
+    pub inclination_deg: f64,
+    /// Argument of perigee ω (deg).
+    pub arg_perigee_deg: f64,
+}
+
+/// A sensor plate: its outward normal in the body frame and its coating.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_sensor {
+    /// Outward unit normal in the body frame (X_C, Y_C, Z_C); any non-zero length, normalised on input.
+    pub normal_body: [f64; 3],
+    /// Solar absorptivity A_S, in [0, 1].
+    pub absorptivity: f64,
+    /// IR emissivity ε, in [0, 1].
+    pub emissivity: f64,
+}
+
+/// Sensor presets.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_preset {
+    /// The dissertation's six-face CubeSat (SPEC §7): normals +X, +Y, +Z, −X, −Y, −Z; ЭКОМ-2 (A_S 0.96, ε 0.92).
+    Cubesat6 = 0,
+}
+
+/// Settings of a solve. Pass NULL for the defaults (`thermatt_solve_options_default`).
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_solve_options {
+    /// Number of random restarts (default 1000, as in the dissertation).
+    pub restarts: u32,
+    /// Seed of the restart generator; the same seed gives bit-identical results.
+    pub seed: u64,
+    /// Albedo model: 0 = the dissertation's (default), 1 = Lambertian quadrature.
+    pub albedo_model: u32,
+}
+
+/// Why the best descent stopped.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_stop_reason {
+    /// |∇J| ≤ ε_e (3.79).
+    GradientSmall = 0,
+    /// Every angle moved by at most ε_r (3.80), or no step lowers J any more.
+    AnglesStuck = 1,
+    /// The iteration bound was reached.
+    MaxIterations = 2,
+    /// The Gram matrix was singular and no fall-back step lowered J.
+    Singular = 3,
+    /// Abandoned by restart pruning (never the best descent's reason in practice).
+    Abandoned = 4,
+}
+
+/// One distinct local minimum of J.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_candidate {
+    /// Pitch ϑ (deg), body relative to the orbital frame.
+    pub pitch_deg: f64,
+    /// Yaw ψ (deg).
+    pub yaw_deg: f64,
+    /// Roll γ (deg).
+    pub roll_deg: f64,
+    /// J at the minimum (W²/m⁴).
+    pub cost_w2_m4: f64,
+}
+
+/// The result of a determination.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_result {
+    /// Pitch ϑ (deg) of the body frame relative to the orbital frame (n, r, b), in [−90, 90].
+    pub pitch_deg: f64,
+    /// Yaw ψ (deg), in (−180, 180]; 0 and not determined when `yaw_observable` is false.
+    pub yaw_deg: f64,
+    /// Roll γ (deg), in (−180, 180].
+    pub roll_deg: f64,
+    /// Hamilton unit quaternion [w, x, y, z] of the rotation body → orbital (v_orb = q v_body q*), w ≥ 0.
+    pub quaternion_wxyz: [f64; 4],
+    /// J = Σ (q_model − q_measured)² at the solution (W²/m⁴) (3.5).
+    pub cost_w2_m4: f64,
+    /// Residual q_model − q_measured per sensor (W/m²); entries past `sensor_count` are 0.
+    pub residuals_w_m2: [f64; THERMATT_MAX_SENSORS],
+    /// Number of sensors in the solve.
+    pub sensor_count: u32,
+    /// Bit m set when sensor m was used.
+    pub sensor_mask: u32,
+    /// `false` in shadow: only planet IR is seen and yaw is held at 0.
+    pub yaw_observable: bool,
+    /// `true` far from the planet, where rotation about the Sun line is unobservable.
+    pub planet_negligible: bool,
+    /// `true` when a distinct minimum fits nearly as well as the best (see `candidates`).
+    pub ambiguous: bool,
+    /// The epoch is in the planet's shadow (1.79).
+    pub in_shadow: bool,
+    /// Why the best descent stopped.
+    pub stop_reason: thermatt_stop_reason,
+    /// Total descent iterations over all starts.
+    pub iterations: u32,
+    /// Descents run.
+    pub restarts: u32,
+    /// Number of valid entries in `candidates`.
+    pub candidate_count: u32,
+    /// The distinct minima, best first.
+    pub candidates: [thermatt_candidate; THERMATT_MAX_CANDIDATES],
+}
