@@ -5,7 +5,7 @@ use super::{print_json, CommandError};
 use crate::scenario::Scenario;
 use serde::Serialize;
 use std::path::PathBuf;
-use thermatt::attitude::{descend, DescentConfig, PlateModel, Problem, StopReason};
+use thermatt::attitude::{descend, DescentConfig, PlateModel, Problem};
 use thermatt::flux::{absorbed, AlbedoModel, FluxSample};
 use thermatt::frames::{wrap_pi, Attitude};
 
@@ -115,13 +115,7 @@ pub fn replay(args: &ReplayArgs) -> Result<Vec<ReplayRow>, CommandError> {
             } else {
                 d.attitude.rotation_angle_to(&truth).to_degrees()
             };
-            let stop = match d.stop {
-                StopReason::GradientSmall => "gradient-small",
-                StopReason::AnglesStuck => "angles-stuck",
-                StopReason::MaxIterations => "max-iterations",
-                StopReason::Singular => "singular",
-                StopReason::Abandoned => "abandoned",
-            };
+            let stop = d.stop.name();
             rows.push(ReplayRow {
                 case: case.clone(),
                 start_deg: [p, y, r],

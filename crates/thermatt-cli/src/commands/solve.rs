@@ -11,7 +11,7 @@ use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use std::path::PathBuf;
-use thermatt::attitude::{solve, DescentConfig, PlateModel, Problem, RestartConfig, StopReason};
+use thermatt::attitude::{solve, DescentConfig, PlateModel, Problem, RestartConfig};
 use thermatt::flux::{self, AlbedoModel, FluxSample};
 use thermatt::frames::Attitude;
 use thermatt::nalgebra::{convert, RealField};
@@ -166,13 +166,7 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
             dp.max(dr).to_degrees()
         }
     });
-    let stop = match sol.best_descent.stop {
-        StopReason::GradientSmall => "gradient-small",
-        StopReason::AnglesStuck => "angles-stuck",
-        StopReason::MaxIterations => "max-iterations",
-        StopReason::Abandoned => "abandoned",
-        StopReason::Singular => "singular",
-    };
+    let stop = sol.best_descent.stop.name();
     Ok(SolveReport {
         pitch_deg: p,
         yaw_deg: y,

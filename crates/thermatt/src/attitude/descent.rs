@@ -56,6 +56,20 @@ pub enum StopReason {
     Singular,
 }
 
+impl StopReason {
+    /// A short kebab-case name for reports: `gradient-small`, `angles-stuck`, `max-iterations`, `singular`,
+    /// `abandoned`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::GradientSmall => "gradient-small",
+            StopReason::AnglesStuck => "angles-stuck",
+            StopReason::MaxIterations => "max-iterations",
+            StopReason::Singular => "singular",
+            StopReason::Abandoned => "abandoned",
+        }
+    }
+}
+
 /// How a step was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepKind {
@@ -252,103 +266,80 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
             }
         }
 
-        // 1. The vector step.
-        let mut accepted: Option<Accepted<T>> = None;
-        let vector = vector_step(&ev, &p, free);
-        if let Some(step) = vector {
-            let trial = moved(&x, &step, free)?;
-            evaluations += 1;
-            if let Ok(te) = problem.evaluate(&trial) {
-                if te.cost < ev.cost || config.faithful_steps {
-                    accepted = Some(Accepted {
+        // One trial: step, reduce, evaluate; accepted when J drops (or, for a faithful vector step, whenever the
+        // model is finite there).
+        let mut trial =
+            |step: Vector3<T>, kind: StepKind, accept_any: bool| -> Result<Option<Accepted<T>>, AttitudeError> {
+                let attitude = moved(&x, &step, free)?;
+                evaluations += 1;
+                Ok(match problem.evaluate(&attitude) {
+                    Ok(evaluation) if accept_any || evaluation.cost < ev.cost => Some(Accepted {
                         step,
-                        attitude: trial,
-                        evaluation: te,
-                        kind: StepKind::Vector,
-                    });
-                }
-            }
-        }
+                        attitude,
+                        evaluation,
+                        kind,
+                    }),
+                    _ => None,
+                })
+            };
+
+        // 1. The vector step.
+        let vector = vector_step(&ev, &p, free);
+        let mut accepted = match vector {
+            Some(step) => trial(step, StepKind::Vector, config.faithful_steps)?,
+            None => None,
+        };
         // 2. Levenberg–Marquardt damping, starting from the damping that last succeeded (÷10), so that a run of
         // damped steps does not climb the same ladder every iteration.
-        if accepted.is_none() {
-            let mut mu: T = mu_start;
-            for _ in 0..MAX_DAMPING_TRIES {
-                if let Some(step) = damped_step(&ev, mu, free) {
-                    let trial = moved(&x, &step, free)?;
-                    evaluations += 1;
-                    if let Ok(te) = problem.evaluate(&trial) {
-                        if te.cost < ev.cost {
-                            accepted = Some(Accepted {
-                                step,
-                                attitude: trial,
-                                evaluation: te,
-                                kind: StepKind::Damped,
-                            });
-                            mu_start = (mu * convert(0.1)).max(convert(MIN_DAMPING));
-                            break;
-                        }
-                    }
-                }
-                mu *= convert(10.0);
+        let mut mu: T = mu_start;
+        for _ in 0..MAX_DAMPING_TRIES {
+            if accepted.is_some() {
+                break;
             }
+            if let Some(step) = damped_step(&ev, mu, free) {
+                accepted = trial(step, StepKind::Damped, false)?;
+                if accepted.is_some() {
+                    mu_start = (mu * convert(0.1)).max(convert(MIN_DAMPING));
+                }
+            }
+            mu *= convert(10.0);
         }
         // 3. Gradient step with backtracking; the first trial moves the linearised J to 0.
-        if accepted.is_none() {
-            let gn2 = g.norm_squared();
-            if gn2 > T::zero() {
-                let mut t = ev.cost / gn2;
-                for _ in 0..MAX_BACKTRACKS {
-                    let step = -g * t;
-                    let trial = moved(&x, &step, free)?;
-                    evaluations += 1;
-                    if let Ok(te) = problem.evaluate(&trial) {
-                        if te.cost < ev.cost {
-                            accepted = Some(Accepted {
-                                step,
-                                attitude: trial,
-                                evaluation: te,
-                                kind: StepKind::Gradient,
-                            });
-                            break;
-                        }
-                    }
-                    t *= convert(0.5);
+        let gn2 = g.norm_squared();
+        if accepted.is_none() && gn2 > T::zero() {
+            let mut t = ev.cost / gn2;
+            for _ in 0..MAX_BACKTRACKS {
+                accepted = trial(-g * t, StepKind::Gradient, false)?;
+                if accepted.is_some() {
+                    break;
                 }
+                t *= convert(0.5);
             }
         }
         // 4. Coordinate probes. At a kink of the piecewise model (a plate turning away from the Sun, a clamped
         // φ₂) the one-sided gradient can point uphill on the other side; a probe along each free axis finds the
         // way off the crease.
-        if accepted.is_none() {
-            let mut h: T = convert(PROBE_FIRST_RAD);
-            'probe: for _ in 0..PROBE_SCALES {
-                for axis in 0..3 {
-                    if !free.get(axis).copied().unwrap_or(false) {
-                        continue;
+        let mut h: T = convert(PROBE_FIRST_RAD);
+        'probe: for _ in 0..PROBE_SCALES {
+            if accepted.is_some() {
+                break;
+            }
+            for (axis, &is_free) in free.iter().enumerate() {
+                if !is_free {
+                    continue;
+                }
+                for sign in [T::one(), -T::one()] {
+                    let mut step = Vector3::zeros();
+                    if let Some(c) = step.get_mut(axis) {
+                        *c = h * sign;
                     }
-                    for sign in [T::one(), -T::one()] {
-                        let mut step = Vector3::zeros();
-                        if let Some(c) = step.get_mut(axis) {
-                            *c = h * sign;
-                        }
-                        let trial = moved(&x, &step, free)?;
-                        evaluations += 1;
-                        if let Ok(te) = problem.evaluate(&trial) {
-                            if te.cost < ev.cost {
-                                accepted = Some(Accepted {
-                                    step,
-                                    attitude: trial,
-                                    evaluation: te,
-                                    kind: StepKind::Probe,
-                                });
-                                break 'probe;
-                            }
-                        }
+                    accepted = trial(step, StepKind::Probe, false)?;
+                    if accepted.is_some() {
+                        break 'probe;
                     }
                 }
-                h *= convert(0.1);
             }
+            h *= convert(0.1);
         }
         let Some(Accepted {
             step,
