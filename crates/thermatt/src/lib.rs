@@ -25,6 +25,7 @@
 //! | [`attitude`] | the least-squares problem (3.5), the conjugate-direction descent and random restarts |
 //! | [`sensor`] | sensor plates: materials, coatings, presets, lumped (1.2) and 1-D (1.4–1.7) forward models |
 //! | [`ihcp`] | online inverse heat conduction: absorbed flux (1.12) from plate temperatures |
+//! | [`thermocouple`] | NIST ITS-90 types K and T, both directions, cold-junction compensation |
 //!
 //! ## Units and conventions
 //!
@@ -52,6 +53,7 @@ pub mod planet;
 pub mod sensor;
 pub mod shadow;
 pub mod sun;
+pub mod thermocouple;
 pub mod time;
 
 pub use nalgebra;
