@@ -30,6 +30,8 @@ enum Command {
     Ihcp(commands::ihcp::IhcpArgs),
     /// Sensor temperature trace from an absorbed-flux history.
     SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
+    /// NIST ITS-90 thermocouple conversion (types K and T), with cold-junction compensation.
+    Tc(commands::tc::TcArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::RestartStudy(a) => commands::restart_study::run(a),
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
+        Command::Tc(a) => commands::tc::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -79,7 +79,10 @@ fn newton_removes_the_inverse_bias() {
             let one = tc.temperature_c_with_steps(e, 1).unwrap();
             let two = tc.temperature_c(e).unwrap();
             let band = tc.inverse_polynomial_error_band_c(e).unwrap();
-            assert!(raw - t >= band[0] - 1e-3 && raw - t <= band[1] + 1e-3, "{tc} {t}: raw {raw}");
+            assert!(
+                raw - t >= band[0] - 1e-3 && raw - t <= band[1] + 1e-3,
+                "{tc} {t}: raw {raw}"
+            );
             assert!((one - t).abs() <= 1e-3, "{tc} {t}: one step {one}");
             assert!((two - t).abs() <= 1e-9, "{tc} {t}: two steps {two}");
         }
@@ -89,7 +92,9 @@ fn newton_removes_the_inverse_bias() {
 #[test]
 fn cold_junction_compensation() {
     // A K junction at 100 °C read by a meter at 25 °C: E_meas = 4.096 − 1.000 mV (table values).
-    let t = ThermocoupleType::K.compensated_temperature_c(4.096 - 1.000, 25.0).unwrap();
+    let t = ThermocoupleType::K
+        .compensated_temperature_c(4.096 - 1.000, 25.0)
+        .unwrap();
     assert!((t - 100.0).abs() < 0.02, "{t}");
     // Exactly: E_meas = E(t) − E(t_cj) round-trips for both types, also across 0 mV where the range changes.
     for tc in [ThermocoupleType::K, ThermocoupleType::T] {
