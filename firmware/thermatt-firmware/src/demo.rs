@@ -1,0 +1,376 @@
+//! The on-target scenario, shared by the QEMU binary (which prints its events over semihosting) and the host-side
+//! check (which runs the same code in f32 on the host and compares).
+//!
+//! * [`run_ihcp`]: six emulated MAX31856 chips replay the ДРТП-1 orbit trace (`fixtures/ihcp/drtp1_orbit.csv`,
+//!   sunlit and eclipse arcs), channel c starting [`CHANNEL_OFFSET_SAMPLES`]·c samples into it; the real driver
+//!   (continuous mode) and the acquisition layer sample them every 5 s; a [`TemperatureSink`] feeds one
+//!   `thermatt::ihcp::PlateEstimator<f32>` per channel and reports each flux estimate.
+//! * [`SolveCase`]: a dissertation reference case, its fluxes from the forward model at the true attitude, and
+//!   the attitude solver `thermatt::attitude::solve` in f32, cold (random restarts) or warm (one start).
+//!
+//! When the end-to-end `Estimator` lands, it replaces [`PlateSink`] as the acquisition layer's sink.
+
+use core::convert::Infallible;
+use core::fmt;
+
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use thermatt::attitude::{solve, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
+use thermatt::epoch::{EpochError, EpochGeometry};
+use thermatt::flux::{absorbed, cubesat6, AlbedoModel, EpochContext, FluxEnvironment, FluxError, FluxSample, Plate};
+use thermatt::frames::{Attitude, FramesError};
+use thermatt::ihcp::{choose_future_steps, BeckConfig, IhcpError, PlateEstimator, Sample, PLATE_R_MAX};
+use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError};
+use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
+use thermatt::sun::{FluxDistance, SunError, SunModel};
+
+use crate::acquisition::{Acquisition, ChannelSample, TemperatureSink};
+use crate::drivers::max31856::{self, Averaging, Config, MainsFilter, Max31856, OpenCircuitDetection, TcType};
+use crate::emulator::{EmulatedMax31856, SimClock, SimDelay, Trace};
+
+/// Channels of the run (one per CubeSat face).
+pub const CHANNELS: usize = 6;
+/// Trace offset between consecutive channels (samples).
+pub const CHANNEL_OFFSET_SAMPLES: usize = 50;
+/// Acquisition rounds (5 s each: 5000 s, most of one 5400 s orbit, through sunlight and eclipse).
+pub const ROUNDS: usize = 1000;
+/// Cold-junction temperature of the emulated chips (°C).
+pub const COLD_JUNCTION_C: f32 = 21.5;
+/// Reading noise the estimators assume (K): the fixture's σ = 0.05 K.
+pub const SIGMA_T_K: f64 = 0.05;
+/// Reading quantum (K): the fixture's 0.02 K (the chip's 2⁻⁷ °C is finer).
+pub const QUANTUM_K: f64 = 0.02;
+/// Random restarts of the cold solve (the dissertation's 1000).
+pub const COLD_RESTARTS: usize = 1000;
+/// Seed of the cold solve's restarts.
+pub const SEED: u64 = 2020;
+/// Flux noise target for the choice of r (W/m²), as the host `thermatt ihcp` default.
+pub const TARGET_SIGMA_W_M2: f64 = 5.0;
+
+/// Errors of the demo scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DemoError {
+    /// IHCP configuration.
+    Ihcp(IhcpError),
+    /// Orbit.
+    Orbit(OrbitError),
+    /// Sun.
+    Sun(SunError),
+    /// Epoch geometry.
+    Epoch(EpochError),
+    /// Flux model.
+    Flux(FluxError),
+    /// Angles.
+    Frames(FramesError),
+    /// Attitude solver.
+    Attitude(AttitudeError),
+    /// The MAX31856 driver (on the emulated, infallible bus only `NotReady` can occur).
+    Driver(max31856::Error<Infallible>),
+    /// Fewer front-ends than channels were built.
+    Channels,
+}
+
+impl fmt::Display for DemoError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DemoError::Ihcp(e) => write!(f, "ihcp: {e}"),
+            DemoError::Orbit(e) => write!(f, "orbit: {e:?}"),
+            DemoError::Sun(e) => write!(f, "sun: {e:?}"),
+            DemoError::Epoch(e) => write!(f, "epoch: {e:?}"),
+            DemoError::Flux(e) => write!(f, "flux: {e}"),
+            DemoError::Frames(e) => write!(f, "frames: {e:?}"),
+            DemoError::Attitude(e) => write!(f, "attitude: {e}"),
+            DemoError::Driver(e) => write!(f, "MAX31856: {e:?}"),
+            DemoError::Channels => f.write_str("front-end array incomplete"),
+        }
+    }
+}
+
+macro_rules! from_error {
+    ($($t:ty => $v:ident),*) => {$(
+        impl From<$t> for DemoError {
+            fn from(e: $t) -> Self {
+                DemoError::$v(e)
+            }
+        }
+    )*};
+}
+from_error!(IhcpError => Ihcp, OrbitError => Orbit, SunError => Sun, EpochError => Epoch, FluxError => Flux,
+    FramesError => Frames, AttitudeError => Attitude, max31856::Error<Infallible> => Driver);
+
+/// One flux estimate of one channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IhcpEvent {
+    /// Channel.
+    pub channel: usize,
+    /// Time the estimate is attributed to (s): the middle of its interval.
+    pub t_s: f64,
+    /// Absorbed external flux (W/m²).
+    pub flux_w_m2: f32,
+    /// Its σ (W/m²).
+    pub sigma_w_m2: f32,
+    /// `thermatt::ihcp::Flags` bits.
+    pub flags: u16,
+}
+
+/// What [`run_ihcp`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IhcpSummary {
+    /// Acquisition rounds.
+    pub rounds: u64,
+    /// Rounds missed by the schedule.
+    pub missed: u64,
+    /// Samples delivered to the sink.
+    pub samples: u32,
+    /// Channel reads that produced no sample.
+    pub channel_errors: u32,
+    /// Samples the estimators rejected.
+    pub rejected: u32,
+    /// Estimates produced.
+    pub estimates: u32,
+    /// Future steps r used.
+    pub future_steps: usize,
+}
+
+/// The IHCP estimators of the run (ДРТП-1, lumped, r from σ_T).
+pub fn ihcp_estimators() -> Result<([PlateEstimator<f32>; CHANNELS], usize), DemoError> {
+    let spec = thermatt::sensor::drtp1();
+    let mut cfg = BeckConfig::new(&spec, Trace::DRTP1_ORBIT.dt_us as f64 * 1e-6, SIGMA_T_K, 1);
+    cfg.quantum_k = QUANTUM_K;
+    let t_ref_k = 7.0 + 273.15;
+    let r = choose_future_steps::<f32, 1, PLATE_R_MAX>(&spec, cfg, t_ref_k, TARGET_SIGMA_W_M2 as f32)?;
+    cfg.future_steps = r;
+    let e = PlateEstimator::new(&spec, cfg)?;
+    Ok(([e; CHANNELS], r))
+}
+
+/// The acquisition layer's sink in this run: one plate estimator per channel.
+#[derive(Debug)]
+pub struct PlateSink<'a, F> {
+    estimators: &'a mut [PlateEstimator<f32>; CHANNELS],
+    report: F,
+    summary: IhcpSummary,
+}
+
+impl<F: FnMut(&IhcpEvent)> TemperatureSink for PlateSink<'_, F> {
+    fn accept(&mut self, s: &ChannelSample) {
+        self.summary.samples += 1;
+        let Some(est) = self.estimators.get_mut(s.channel) else {
+            return;
+        };
+        let out = est.push(Sample::new(s.t_s(), s.temperature_k));
+        if out.flags.contains(thermatt::ihcp::Flags::REJECTED) {
+            self.summary.rejected += 1;
+        }
+        if let Some(e) = out.estimate {
+            self.summary.estimates += 1;
+            (self.report)(&IhcpEvent {
+                channel: s.channel,
+                t_s: e.t_s(),
+                flux_w_m2: e.absorbed_flux_w_m2,
+                sigma_w_m2: e.sigma_w_m2,
+                flags: e.flags.0,
+            });
+        }
+    }
+}
+
+/// Runs the emulated acquisition + IHCP pipeline, calling `report` for every flux estimate.
+pub fn run_ihcp<F: FnMut(&IhcpEvent)>(
+    estimators: &mut [PlateEstimator<f32>; CHANNELS],
+    future_steps: usize,
+    report: F,
+) -> Result<IhcpSummary, DemoError> {
+    let clock = SimClock::new();
+    let trace = Trace::DRTP1_ORBIT;
+    let config = Config {
+        thermocouple: TcType::K,
+        averaging: Averaging::One,
+        filter: MainsFilter::Hz50,
+        open_circuit: OpenCircuitDetection::Enabled,
+    };
+    let mut devices = heapless::Vec::<_, CHANNELS>::new();
+    for c in 0..CHANNELS {
+        let mut dev = Max31856::new(EmulatedMax31856::new(
+            &clock,
+            trace,
+            c * CHANNEL_OFFSET_SAMPLES,
+            COLD_JUNCTION_C,
+        ));
+        dev.configure(config)?;
+        let dev = dev.into_continuous().map_err(|e| e.error)?;
+        if devices.push(dev).is_err() {
+            break;
+        }
+    }
+    let Ok(mut front_ends) = devices.into_array::<CHANNELS>() else {
+        return Err(DemoError::Channels);
+    };
+    let mut sink = PlateSink {
+        estimators,
+        report,
+        summary: IhcpSummary {
+            future_steps,
+            ..IhcpSummary::default()
+        },
+    };
+    let mut acq = Acquisition::<CHANNELS>::new(trace.dt_us);
+    let mut delay = SimDelay(&clock);
+    let mut clk = &clock;
+    for _ in 0..ROUNDS {
+        if let Some(round) = acq.poll(&mut front_ends, &mut clk, &mut delay, &mut sink) {
+            sink.summary.channel_errors += round.results.iter().filter(|r| r.is_err()).count() as u32;
+        }
+        let next = acq.next_due_us().unwrap_or(0);
+        clock.advance_us(next.saturating_sub(clock.get_us()));
+    }
+    let mut summary = sink.summary;
+    summary.rounds = acq.rounds();
+    summary.missed = acq.missed_rounds();
+    Ok(summary)
+}
+
+/// A dissertation reference case (SPEC §7) as published: orbit, date, true attitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaseSpec {
+    /// The case number, e.g. "1.1".
+    pub name: &'static str,
+    /// Perigee and apogee altitude (km).
+    pub altitudes_km: [f64; 2],
+    /// Ω, i, ω, u (deg).
+    pub angles_deg: [f64; 4],
+    /// Days since the vernal equinox.
+    pub days: f64,
+    /// True (ϑ, ψ, γ) (deg).
+    pub truth_deg: [f32; 3],
+}
+
+/// Cases 1.1 (circular, diffuse albedo), 2.1 (elliptic, lit before shadow) and 3.1 (perigee, 150 days).
+pub const CASES: [CaseSpec; 3] = [
+    CaseSpec {
+        name: "1.1",
+        altitudes_km: [500.0, 500.0],
+        angles_deg: [30.0, 20.0, 0.0, 0.0],
+        days: 0.0,
+        truth_deg: [20.0, 70.0, 10.0],
+    },
+    CaseSpec {
+        name: "2.1",
+        altitudes_km: [400.0, 600.0],
+        angles_deg: [40.0, 50.0, 60.0, 81.0],
+        days: 0.0,
+        truth_deg: [50.0, 50.0, 50.0],
+    },
+    CaseSpec {
+        name: "3.1",
+        altitudes_km: [350.0, 850.0],
+        angles_deg: [0.0, 70.0, 90.0, 90.0],
+        days: 150.0,
+        truth_deg: [45.5, -63.0, 7.0],
+    },
+];
+
+/// A case ready to solve in f32: the epoch context (≈ 6 KB: keep it in static storage on a target), the six
+/// CubeSat plates, the fluxes at the true attitude.
+#[derive(Debug, Clone)]
+pub struct SolveCase {
+    /// The published case.
+    pub spec: CaseSpec,
+    /// Flux models' epoch context.
+    pub ctx: EpochContext<f32>,
+    /// The plates (SPEC §7).
+    pub plates: [Plate<f32>; 6],
+    /// Absorbed fluxes at the truth (W/m²).
+    pub measured_w_m2: [f32; 6],
+    /// The true attitude.
+    pub truth: Attitude<f32>,
+}
+
+impl SolveCase {
+    /// Builds the case: epoch geometry in f64, flux context in f32, fluxes from the forward model.
+    pub fn new(spec: CaseSpec) -> Result<Self, DemoError> {
+        let planet = Planet::Earth;
+        let constants = planet.constants();
+        let [hp, ha] = spec.altitudes_km;
+        let [raan, inc, argp, u] = spec.angles_deg;
+        let orbit = KeplerOrbit::new(OrbitElements::from_km_deg(hp, ha, raan, inc, argp), &constants)?
+            .state_at_arg_latitude(u.to_radians())?;
+        let sun = SunModel::Equinox {
+            days_since_vernal_equinox: spec.days,
+        }
+        .geometry(planet)?;
+        let g = EpochGeometry::new(planet, &orbit, &sun, SOLAR_CONSTANT_DISSERTATION_W_M2, FluxDistance::Mean)?;
+        let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
+            .with_albedo_model(AlbedoModel::Dissertation);
+        let ctx = EpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?;
+        let plates = cubesat6::<f32>();
+        let [p, y, r] = spec.truth_deg;
+        let truth = Attitude::from_degrees(p, y, r)?;
+        let mut samples = [FluxSample::<f32>::default(); 6];
+        absorbed(&ctx, &plates, &truth, &mut samples)?;
+        let measured_w_m2 = samples.map(|s| s.absorbed_w_m2);
+        Ok(SolveCase {
+            spec,
+            ctx,
+            plates,
+            measured_w_m2,
+            truth,
+        })
+    }
+
+    /// Cold determination: `restarts` seeded random starts (the dissertation uses 1000), default settings.
+    pub fn solve_cold(&self, restarts: usize, seed: u64) -> Result<Solution<f32>, DemoError> {
+        let model = PlateModel::new(&self.ctx, &self.plates);
+        let problem = Problem::new(&model, &self.measured_w_m2)?;
+        let config = RestartConfig::<f32> {
+            restarts,
+            ..RestartConfig::default()
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        Ok(solve(&problem, &config, &[], &mut rng)?)
+    }
+
+    /// Warm determination: one descent from `start` (e.g. the previous estimate), no random restarts.
+    pub fn solve_warm(&self, start: &Attitude<f32>) -> Result<Solution<f32>, DemoError> {
+        let model = PlateModel::new(&self.ctx, &self.plates);
+        let problem = Problem::new(&model, &self.measured_w_m2)?;
+        let config = RestartConfig::<f32> {
+            restarts: 0,
+            ..RestartConfig::default()
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+        Ok(solve(&problem, &config, core::slice::from_ref(start), &mut rng)?)
+    }
+
+    /// A warm start: the truth moved by (+2°, −2°, +2°), as after a few seconds of unmodelled motion.
+    pub fn warm_start(&self) -> Result<Attitude<f32>, DemoError> {
+        let [p, y, r] = self.spec.truth_deg;
+        Ok(Attitude::from_degrees(p + 2.0, y - 2.0, r + 2.0)?)
+    }
+}
+
+/// Writes the line the QEMU run prints for a flux estimate (`{}` of f32/f64 is the shortest round-trip form, so
+/// the host parses back the exact values).
+pub fn write_ihcp_line<W: fmt::Write>(w: &mut W, e: &IhcpEvent) -> fmt::Result {
+    write!(
+        w,
+        "ihcp ch={} t={} q={} s={} f={}",
+        e.channel, e.t_s, e.flux_w_m2, e.sigma_w_m2, e.flags
+    )
+}
+
+/// Writes the line the QEMU run prints for an attitude solution; `mode` is `cold` or `warm`.
+pub fn write_solve_line<W: fmt::Write>(
+    w: &mut W,
+    case: &SolveCase,
+    mode: &str,
+    s: &Solution<f32>,
+) -> fmt::Result {
+    let [p, y, r] = s.attitude.to_degrees();
+    let err_deg = s.attitude.rotation_angle_to(&case.truth).to_degrees();
+    write!(
+        w,
+        "solve case={} mode={} pitch={} yaw={} roll={} cost={} err_deg={} restarts={} iters={} evals={}",
+        case.spec.name, mode, p, y, r, s.cost, err_deg, s.restarts, s.iterations, s.evaluations
+    )
+}

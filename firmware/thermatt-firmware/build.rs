@@ -1,0 +1,42 @@
+//! With the `emulator` feature, compiles the IHCP fixture trace `fixtures/ihcp/drtp1_orbit.csv` into a table of
+//! plate temperatures in 0.01 °C (the fixture's values are multiples of its 0.02 K quantum, so this is exact).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+fn main() {
+    println!("cargo:rerun-if-changed=build.rs");
+    if std::env::var_os("CARGO_FEATURE_EMULATOR").is_none() {
+        return;
+    }
+    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+    let csv = manifest.join("../../fixtures/ihcp/drtp1_orbit.csv");
+    println!("cargo:rerun-if-changed={}", csv.display());
+    let text = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("column {name}"));
+    let (ti, yi) = (col("time_s"), col("temperature_c"));
+    let mut times = Vec::new();
+    let mut centi = Vec::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let t: f64 = f[ti].parse().expect("time_s");
+        let y: f64 = f[yi].parse().expect("temperature_c");
+        let c = (y * 100.0).round();
+        assert!((c - y * 100.0).abs() < 1e-6, "{y} is not a multiple of 0.01 °C");
+        times.push(t);
+        centi.push(c as i16);
+    }
+    let dt = times[1] - times[0];
+    for w in times.windows(2) {
+        assert!((w[1] - w[0] - dt).abs() < 1e-9, "non-uniform time step");
+    }
+    let mut out = String::new();
+    writeln!(out, "/// Sample interval of the trace (µs).").unwrap();
+    writeln!(out, "pub const DRTP1_ORBIT_DT_US: u64 = {};", (dt * 1e6).round() as u64).unwrap();
+    writeln!(out, "/// Plate temperatures (0.01 °C), `fixtures/ihcp/drtp1_orbit.csv`.").unwrap();
+    writeln!(out, "pub static DRTP1_ORBIT_CENTI_C: [i16; {}] = {:?};", centi.len(), centi).unwrap();
+    let dest = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("trace.rs");
+    std::fs::write(dest, out).expect("write trace.rs");
+}
