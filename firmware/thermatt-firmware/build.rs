@@ -15,7 +15,12 @@ fn main() {
     let text = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("column {name}"));
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("column {name}"))
+    };
     let (ti, yi) = (col("time_s"), col("temperature_c"));
     let mut times = Vec::new();
     let mut centi = Vec::new();
@@ -35,8 +40,18 @@ fn main() {
     let mut out = String::new();
     writeln!(out, "/// Sample interval of the trace (µs).").unwrap();
     writeln!(out, "pub const DRTP1_ORBIT_DT_US: u64 = {};", (dt * 1e6).round() as u64).unwrap();
-    writeln!(out, "/// Plate temperatures (0.01 °C), `fixtures/ihcp/drtp1_orbit.csv`.").unwrap();
-    writeln!(out, "pub static DRTP1_ORBIT_CENTI_C: [i16; {}] = {:?};", centi.len(), centi).unwrap();
+    writeln!(
+        out,
+        "/// Plate temperatures (0.01 °C), `fixtures/ihcp/drtp1_orbit.csv`."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "pub static DRTP1_ORBIT_CENTI_C: [i16; {}] = {:?};",
+        centi.len(),
+        centi
+    )
+    .unwrap();
     let dest = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("trace.rs");
     std::fs::write(dest, out).expect("write trace.rs");
 }

@@ -77,7 +77,8 @@ fn type_k_against_nist_fixture() {
     );
     assert!(e.points >= 1000 && e.inverse_points >= 1000);
     assert!(e.direct_mv <= 1e-9, "{}", e.direct_mv);
-    assert!(e.inverse_c <= 0.01 && e.inverse_c <= 1e-6, "{}", e.inverse_c);
+    assert!(e.inverse_c <= 0.01, "contract: {}", e.inverse_c);
+    assert!(e.inverse_c <= 1e-6, "achieved: {}", e.inverse_c);
     // The Newton steps are doing the work: the polynomial alone is off by several hundredths.
     assert!(e.raw_inverse_c > 0.01, "{}", e.raw_inverse_c);
 }
@@ -90,7 +91,8 @@ fn type_t_against_nist_fixture() {
     );
     assert!(e.points >= 1000 && e.inverse_points >= 900);
     assert!(e.direct_mv <= 1e-9, "{}", e.direct_mv);
-    assert!(e.inverse_c <= 0.01 && e.inverse_c <= 1e-6, "{}", e.inverse_c);
+    assert!(e.inverse_c <= 0.01, "contract: {}", e.inverse_c);
+    assert!(e.inverse_c <= 1e-6, "achieved: {}", e.inverse_c);
     assert!(e.raw_inverse_c > 0.01, "{}", e.raw_inverse_c);
 }
 

@@ -132,22 +132,24 @@ pub struct IhcpSummary {
     pub future_steps: usize,
 }
 
-/// The IHCP estimators of the run (ДРТП-1, lumped, r from σ_T).
-pub fn ihcp_estimators() -> Result<([PlateEstimator<f32>; CHANNELS], usize), DemoError> {
+/// Builds the run's IHCP estimators (ДРТП-1, lumped, r from σ_T and the 5 W/m² target) into `slot` (static
+/// storage on a target); returns r.
+pub fn ihcp_estimators_into(slot: &mut [Option<PlateEstimator<f32>>; CHANNELS]) -> Result<usize, DemoError> {
     let spec = thermatt::sensor::drtp1();
     let mut cfg = BeckConfig::new(&spec, Trace::DRTP1_ORBIT.dt_us as f64 * 1e-6, SIGMA_T_K, 1);
     cfg.quantum_k = QUANTUM_K;
-    let t_ref_k = 7.0 + 273.15;
-    let r = choose_future_steps::<f32, 1, PLATE_R_MAX>(&spec, cfg, t_ref_k, TARGET_SIGMA_W_M2 as f32)?;
+    let r = choose_future_steps::<f32, 1, PLATE_R_MAX>(&spec, cfg, 7.0 + 273.15, TARGET_SIGMA_W_M2 as f32)?;
     cfg.future_steps = r;
-    let e = PlateEstimator::new(&spec, cfg)?;
-    Ok(([e; CHANNELS], r))
+    for s in slot.iter_mut() {
+        *s = Some(PlateEstimator::new(&spec, cfg)?);
+    }
+    Ok(r)
 }
 
 /// The acquisition layer's sink in this run: one plate estimator per channel.
 #[derive(Debug)]
 pub struct PlateSink<'a, F> {
-    estimators: &'a mut [PlateEstimator<f32>; CHANNELS],
+    estimators: &'a mut [Option<PlateEstimator<f32>>; CHANNELS],
     report: F,
     summary: IhcpSummary,
 }
@@ -155,7 +157,7 @@ pub struct PlateSink<'a, F> {
 impl<F: FnMut(&IhcpEvent)> TemperatureSink for PlateSink<'_, F> {
     fn accept(&mut self, s: &ChannelSample) {
         self.summary.samples += 1;
-        let Some(est) = self.estimators.get_mut(s.channel) else {
+        let Some(Some(est)) = self.estimators.get_mut(s.channel) else {
             return;
         };
         let out = est.push(Sample::new(s.t_s(), s.temperature_k));
@@ -177,7 +179,7 @@ impl<F: FnMut(&IhcpEvent)> TemperatureSink for PlateSink<'_, F> {
 
 /// Runs the emulated acquisition + IHCP pipeline, calling `report` for every flux estimate.
 pub fn run_ihcp<F: FnMut(&IhcpEvent)>(
-    estimators: &mut [PlateEstimator<f32>; CHANNELS],
+    estimators: &mut [Option<PlateEstimator<f32>>; CHANNELS],
     future_steps: usize,
     report: F,
 ) -> Result<IhcpSummary, DemoError> {
@@ -287,8 +289,30 @@ pub struct SolveCase {
 }
 
 impl SolveCase {
-    /// Builds the case: epoch geometry in f64, flux context in f32, fluxes from the forward model.
-    pub fn new(spec: CaseSpec) -> Result<Self, DemoError> {
+    /// Builds the case into `slot` (static storage on a target, so that the ≈ 6 KB context is not returned
+    /// through the stack more than once).
+    pub fn build_into(spec: CaseSpec, slot: &mut Option<SolveCase>) -> Result<(), DemoError> {
+        *slot = None;
+        let case = slot.insert(SolveCase {
+            spec,
+            ctx: Self::context(&spec)?,
+            plates: cubesat6::<f32>(),
+            measured_w_m2: [0.0; 6],
+            truth: {
+                let [p, y, r] = spec.truth_deg;
+                Attitude::from_degrees(p, y, r)?
+            },
+        });
+        let mut samples = [FluxSample::<f32>::default(); 6];
+        absorbed(&case.ctx, &case.plates, &case.truth, &mut samples)?;
+        case.measured_w_m2 = samples.map(|s| s.absorbed_w_m2);
+        Ok(())
+    }
+
+    /// The epoch context of a case: geometry in f64, flux context in f32. Not inlined, so that its frame (the
+    /// core builds the ≈ 6 KB context by value) is released before the solver runs.
+    #[inline(never)]
+    fn context(spec: &CaseSpec) -> Result<EpochContext<f32>, DemoError> {
         let planet = Planet::Earth;
         let constants = planet.constants();
         let [hp, ha] = spec.altitudes_km;
@@ -299,10 +323,21 @@ impl SolveCase {
             days_since_vernal_equinox: spec.days,
         }
         .geometry(planet)?;
-        let g = EpochGeometry::new(planet, &orbit, &sun, SOLAR_CONSTANT_DISSERTATION_W_M2, FluxDistance::Mean)?;
+        let g = EpochGeometry::new(
+            planet,
+            &orbit,
+            &sun,
+            SOLAR_CONSTANT_DISSERTATION_W_M2,
+            FluxDistance::Mean,
+        )?;
         let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
             .with_albedo_model(AlbedoModel::Dissertation);
-        let ctx = EpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?;
+        Ok(EpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?)
+    }
+
+    /// Builds the case by value (host use).
+    pub fn new(spec: CaseSpec) -> Result<Self, DemoError> {
+        let ctx = Self::context(&spec)?;
         let plates = cubesat6::<f32>();
         let [p, y, r] = spec.truth_deg;
         let truth = Attitude::from_degrees(p, y, r)?;
@@ -360,12 +395,7 @@ pub fn write_ihcp_line<W: fmt::Write>(w: &mut W, e: &IhcpEvent) -> fmt::Result {
 }
 
 /// Writes the line the QEMU run prints for an attitude solution; `mode` is `cold` or `warm`.
-pub fn write_solve_line<W: fmt::Write>(
-    w: &mut W,
-    case: &SolveCase,
-    mode: &str,
-    s: &Solution<f32>,
-) -> fmt::Result {
+pub fn write_solve_line<W: fmt::Write>(w: &mut W, case: &SolveCase, mode: &str, s: &Solution<f32>) -> fmt::Result {
     let [p, y, r] = s.attitude.to_degrees();
     let err_deg = s.attitude.rotation_angle_to(&case.truth).to_degrees();
     write!(

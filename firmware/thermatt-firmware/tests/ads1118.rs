@@ -42,7 +42,10 @@ fn config_words() {
     assert_eq!(cfg.thermocouple_word(), 0x8B0B);
     assert_eq!(cfg.sensor_word(), 0x8B1B);
     // the default word differs from ours only in SS, PGA (010 → 101) and DR (100 → 000)
-    assert_eq!(0x058B ^ (cfg.thermocouple_word() & !0x8000), (0b111 << 9) | (0b100 << 5));
+    assert_eq!(
+        0x058B ^ (cfg.thermocouple_word() & !0x8000),
+        (0b111 << 9) | (0b100 << 5)
+    );
     assert_eq!(DataRate::Sps8.conversion_time_us(), 137_550);
 }
 
@@ -101,9 +104,7 @@ fn saturated_code_is_flagged() {
     expectations.extend(frame(0x0000, 0x0320 << 2));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads1118::new(spi.clone(), cfg);
-    let r = adc
-        .read(&mut embedded_hal_mock::eh1::delay::NoopDelay::new())
-        .unwrap();
+    let r = adc.read(&mut embedded_hal_mock::eh1::delay::NoopDelay::new()).unwrap();
     assert!(r.faults.contains(Faults::TC_RANGE) && r.faults.invalidates_reading());
     spi.done();
 }

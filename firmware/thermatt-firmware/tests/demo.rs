@@ -26,7 +26,8 @@ fn truth() -> (Vec<f64>, Vec<f64>) {
 }
 
 fn host_ihcp_lines() -> (Vec<String>, Vec<demo::IhcpEvent>, demo::IhcpSummary) {
-    let (mut est, r) = demo::ihcp_estimators().unwrap();
+    let mut est = [None; demo::CHANNELS];
+    let r = demo::ihcp_estimators_into(&mut est).unwrap();
     let mut lines = Vec::new();
     let mut events = Vec::new();
     let summary = demo::run_ihcp(&mut est, r, |e| {
@@ -42,7 +43,10 @@ fn host_ihcp_lines() -> (Vec<String>, Vec<demo::IhcpEvent>, demo::IhcpSummary) {
 fn host_solve_lines() -> Vec<String> {
     let mut out = Vec::new();
     for spec in CASES {
-        let case = SolveCase::new(spec).unwrap();
+        let mut slot = None;
+        SolveCase::build_into(spec, &mut slot).unwrap();
+        let case = slot.unwrap();
+        assert_eq!(case.measured_w_m2, SolveCase::new(spec).unwrap().measured_w_m2);
         let cold = case.solve_cold(demo::COLD_RESTARTS, demo::SEED).unwrap();
         let warm = case.solve_warm(&case.warm_start().unwrap()).unwrap();
         for (mode, s) in [("cold", &cold), ("warm", &warm)] {
@@ -76,7 +80,10 @@ fn ihcp_on_the_emulated_front_ends_meets_the_host_tolerance() {
             n += 1;
         }
         let rms = (sum / n as f64).sqrt();
-        println!("channel {ch}: {n} estimates, RMS {rms:.2} W/m² (r = {})", summary.future_steps);
+        println!(
+            "channel {ch}: {n} estimates, RMS {rms:.2} W/m² (r = {})",
+            summary.future_steps
+        );
         assert!(n > 900, "{n}");
         assert!(rms <= 0.03 * 1518.0, "channel {ch}: RMS {rms}");
     }

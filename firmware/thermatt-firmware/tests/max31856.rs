@@ -5,13 +5,16 @@
 use embedded_hal_mock::eh1::delay::{CheckedDelay, NoopDelay, Transaction as D};
 use embedded_hal_mock::eh1::spi::{Mock, Transaction as T};
 use thermatt_firmware::drivers::max31856::{
-    Averaging, Config, Error, MainsFilter, Max31856, OpenCircuitDetection, RawColdJunction, RawThermocouple,
-    TcType,
+    Averaging, Config, Error, MainsFilter, Max31856, OpenCircuitDetection, RawColdJunction, RawThermocouple, TcType,
 };
 use thermatt_firmware::{Faults, Measurement, ThermocoupleFrontEnd};
 
 fn write(bytes: &[u8]) -> [T<u8>; 3] {
-    [T::transaction_start(), T::write_vec(bytes.to_vec()), T::transaction_end()]
+    [
+        T::transaction_start(),
+        T::write_vec(bytes.to_vec()),
+        T::transaction_end(),
+    ]
 }
 
 fn read(address: u8, bytes: &[u8]) -> [T<u8>; 4] {
@@ -79,7 +82,7 @@ fn one_shot_read_triggers_waits_and_decodes() {
     expectations.extend(write(&[0x80, 0x11, 0x03]));
     expectations.extend(write(&[0x80, 0x11 | 0x40])); // 1SHOT
     expectations.extend(read(0x00, &[0x11])); // 1SHOT cleared: done
-    // CJ 25 °C, TC 100 °C, no fault
+                                              // CJ 25 °C, TC 100 °C, no fault
     expectations.extend(read(0x0A, &[0x19, 0x00, 0x06, 0x40, 0x00, 0x00]));
     let mut spi = Mock::new(&expectations);
     let mut delay = CheckedDelay::new(&[D::delay_us(185_000)]);
@@ -110,7 +113,7 @@ fn continuous_mode_and_fault_decoding() {
     let mut expectations = Vec::new();
     expectations.extend(write(&[0x80, 0x11, 0x03]));
     expectations.extend(write(&[0x80, 0x91])); // CMODE
-    // open thermocouple: the chip reports OPEN (bit 0) and TC range (bit 6); the reading is still decoded
+                                               // open thermocouple: the chip reports OPEN (bit 0) and TC range (bit 6); the reading is still decoded
     expectations.extend(read(0x0A, &[0xEC, 0x00, 0x64, 0x00, 0x00, 0x41]));
     expectations.extend(read(0x0F, &[0x02])); // OVUV
     expectations.extend(write(&[0x80, 0x93])); // FAULTCLR, CMODE kept

@@ -354,7 +354,7 @@ impl<SPI: SpiDevice, MODE> Max31856<SPI, MODE> {
     pub fn read_register(&mut self, address: u8) -> Result<u8, Error<SPI::Error>> {
         let mut buf = [0u8; 1];
         self.spi
-           .transaction(&mut [Operation::Write(&[address & !reg::WRITE]), Operation::Read(&mut buf)])?;
+            .transaction(&mut [Operation::Write(&[address & !reg::WRITE]), Operation::Read(&mut buf)])?;
         let [value] = buf;
         Ok(value)
     }
@@ -373,7 +373,7 @@ impl<SPI: SpiDevice, MODE> Max31856<SPI, MODE> {
     pub fn read_temperatures(&mut self) -> Result<Temperatures, Error<SPI::Error>> {
         let mut b = [0u8; 6];
         self.spi
-           .transaction(&mut [Operation::Write(&[reg::CJTH]), Operation::Read(&mut b)])?;
+            .transaction(&mut [Operation::Write(&[reg::CJTH]), Operation::Read(&mut b)])?;
         let [cjth, cjtl, b2, b1, b0, sr] = b;
         Ok(Temperatures {
             cold_junction: RawColdJunction(u16::from_be_bytes([cjth, cjtl])),

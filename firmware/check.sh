@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The firmware's CI step: lint, host tests, build for the Cortex-M4F, run under QEMU (mps2-an386), compare the
+# target's output with the host f32 run of the same code, and check the resource budget.
+# Needs: rustup target thumbv7em-none-eabihf, qemu-system-arm, binutils-arm-none-eabi (for the size), python3.
+set -euo pipefail
+cd "$(dirname "$0")"
+export CARGO_TERM_COLOR=never
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+HOST="$(rustc -vV | sed -n 's/^host: //p')"
+step() { printf '\n== %s\n' "$*"; }
+
+step "cargo fmt --check (firmware)"
+cargo fmt --all -- --check
+step "clippy, thumbv7em-none-eabihf, without and with defmt"
+cargo clippy --workspace --locked -- -D warnings
+cargo clippy -p thermatt-firmware --features defmt --locked -- -D warnings
+cargo clippy -p thermatt-firmware --features emulator --locked -- -D warnings
+step "host tests of the library ($HOST)"
+cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked
+step "build and run under QEMU"
+cargo build -p thermatt-qemu --release --locked
+ELF="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/thermatt-qemu"
+LOG="$CARGO_TARGET_DIR/qemu-run.log"
+timeout 900 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
+    -semihosting-config enable=on,target=native -kernel "$ELF" > "$LOG"
+echo "QEMU exited 0; $(grep -c '^ihcp ' "$LOG") flux estimates, $(grep -c '^solve ' "$LOG") solutions"
+step "QEMU output against the host f32 run and the fixture truth"
+THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked \
+    --test demo -- --nocapture qemu_output_matches_the_host_run
+step "resource budget"
+python3 check-budget.py --elf "$ELF" --log "$LOG"
