@@ -23,6 +23,7 @@ struct Errors {
     direct_mv: f64,
     inverse_c: f64,
     raw_inverse_c: f64,
+    one_step_c: f64,
     points: usize,
     inverse_points: usize,
 }
@@ -32,6 +33,7 @@ fn check(tc: ThermocoupleType, text: &str) -> Errors {
         direct_mv: 0.0,
         inverse_c: 0.0,
         raw_inverse_c: 0.0,
+        one_step_c: 0.0,
         points: 0,
         inverse_points: 0,
     };
@@ -53,6 +55,8 @@ fn check(tc: ThermocoupleType, text: &str) -> Errors {
                 raw - t
             );
             e.raw_inverse_c = e.raw_inverse_c.max((raw - t).abs());
+            let one = tc.temperature_c_with_steps(emf, 1).unwrap();
+            e.one_step_c = e.one_step_c.max((one - t).abs());
             e.inverse_points += 1;
         } else {
             assert!(
@@ -62,9 +66,9 @@ fn check(tc: ThermocoupleType, text: &str) -> Errors {
         }
     }
     println!(
-        "type {tc}: {} points, max |ΔE| = {:.3e} mV; {} inverse points, max |Δt| = {:.3e} °C after Newton, {:.4} °C \
-         inverse polynomial alone",
-        e.points, e.direct_mv, e.inverse_points, e.inverse_c, e.raw_inverse_c
+        "type {tc}: {} points, max |ΔE| = {:.3e} mV; {} inverse points, max |Δt| = {:.3e} °C after two Newton \
+         steps, {:.3e} °C after one, {:.4} °C inverse polynomial alone",
+        e.points, e.direct_mv, e.inverse_points, e.inverse_c, e.one_step_c, e.raw_inverse_c
     );
     e
 }
