@@ -230,6 +230,9 @@ fn phase_tc(out: &mut hio::HostStream, line: &mut Line) {
     }
 }
 
+/// The estimate callback, as a trait object.
+type Report<'a> = &'a mut dyn FnMut(&demo::IhcpEvent);
+
 /// IHCP on six emulated MAX31856 channels through the real driver and the acquisition layer.
 #[inline(never)]
 fn phase_ihcp(
@@ -242,12 +245,33 @@ fn phase_ihcp(
         Err(e) => fail(out, &e),
     };
     mark(out, "ihcp_init");
+    // First a silent run, to count the pipeline's own instructions (emulated SPI chips, driver, acquisition,
+    // IHCP) without the output formatting; then a fresh run that prints every estimate.
+    // Both runs pass `&mut dyn FnMut` so that `run_ihcp` is instantiated once (flash).
+    let mut quiet = |_: &demo::IhcpEvent| {};
+    let (silent, silent_insn) = instructions(|| demo::run_ihcp(estimators, r, &mut quiet as Report<'_>));
+    if let Err(e) = silent {
+        fail(out, &e);
+    }
+    let _ = write!(
+        line,
+        "ihcp_silent rounds={} channels={} instructions={silent_insn} per_channel_sample={}",
+        demo::ROUNDS,
+        demo::CHANNELS,
+        silent_insn / (demo::ROUNDS * demo::CHANNELS) as u64
+    );
+    line.emit(out);
+    let r = match demo::ihcp_estimators_into(estimators) {
+        Ok(r) => r,
+        Err(e) => fail(out, &e),
+    };
     let (summary, insn) = instructions(|| {
-        demo::run_ihcp(estimators, r, |e| {
+        let mut print = |e: &demo::IhcpEvent| {
             let mut l = Line::new();
             let _ = demo::write_ihcp_line(&mut l, e);
             l.emit(out);
-        })
+        };
+        demo::run_ihcp(estimators, r, &mut print as Report<'_>)
     });
     let summary = match summary {
         Ok(s) => s,
