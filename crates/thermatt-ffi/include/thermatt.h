@@ -135,7 +135,8 @@ typedef struct thermatt_solve_options {
   uint32_t restarts;
   // Seed of the restart generator; the same seed gives bit-identical results.
   uint64_t seed;
-  // Albedo model: 0 = the dissertation's (default), 1 = Lambertian quadrature.
+  // Albedo model: 0 = the dissertation's (default), 1 = Lambertian quadrature (host builds only; the thumbv7em
+  // build returns `THERMATT_STATUS_UNKNOWN_VALUE`).
   uint32_t albedo_model;
 } thermatt_solve_options;
 

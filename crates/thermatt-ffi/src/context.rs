@@ -7,6 +7,13 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::{self, AttitudeError, PlateModel, Problem, RestartConfig, StopReason};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::flux::{AlbedoModel, EpochContext, FluxEnvironment, FluxError, Plate};
+
+/// Quadrature-table capacity of the epoch context: none on the Cortex-M4F (the compact context keeps ≈ 6 KB off
+/// the stack; only the dissertation's albedo model is available there), the full rule on the host.
+#[cfg(target_os = "none")]
+const QUADRATURE_NODES: usize = 0;
+#[cfg(not(target_os = "none"))]
+const QUADRATURE_NODES: usize = thermatt::flux::quadrature::NODES;
 use thermatt::nalgebra::{convert, Vector3};
 use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError, OrbitState, TleOrbit};
 use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
@@ -244,7 +251,7 @@ impl Context {
     }
 
     /// Builds the epoch context.
-    fn epoch_context(&self, albedo: AlbedoModel) -> Result<(EpochGeometry, EpochContext<Real>), S> {
+    fn epoch_context(&self, albedo: AlbedoModel) -> Result<(EpochGeometry, EpochContext<Real, QUADRATURE_NODES>), S> {
         let orbit = self.orbit_state()?;
         let sun_model = self.sun.ok_or(S::WrongOrder)?;
         let sun = sun_model.geometry(Planet::Earth).map_err(|_| S::BadTime)?;
@@ -259,7 +266,10 @@ impl Context {
             },
         )?;
         let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2).with_albedo_model(albedo);
-        let ctx = EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).map_err(|_| S::BadGeometry)?;
+        let ctx = EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).map_err(|e| match e {
+            FluxError::QuadratureUnavailable { .. } => S::UnknownValue,
+            _ => S::BadGeometry,
+        })?;
         Ok((g, ctx))
     }
 

@@ -55,7 +55,8 @@ pub struct thermatt_solve_options {
     pub restarts: u32,
     /// Seed of the restart generator; the same seed gives bit-identical results.
     pub seed: u64,
-    /// Albedo model: 0 = the dissertation's (default), 1 = Lambertian quadrature.
+    /// Albedo model: 0 = the dissertation's (default), 1 = Lambertian quadrature (host builds only; the thumbv7em
+    /// build returns `THERMATT_STATUS_UNKNOWN_VALUE`).
     pub albedo_model: u32,
 }
 

@@ -17,7 +17,9 @@ use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::{solve, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
-use thermatt::flux::{absorbed, cubesat6, AlbedoModel, EpochContext, FluxEnvironment, FluxError, FluxSample, Plate};
+use thermatt::flux::{
+    absorbed, cubesat6, AlbedoModel, CompactEpochContext, FluxEnvironment, FluxError, FluxSample, Plate,
+};
 use thermatt::frames::{Attitude, FramesError};
 use thermatt::ihcp::{choose_future_steps, BeckConfig, IhcpError, PlateEstimator, Sample, PLATE_R_MAX};
 use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError};
@@ -272,14 +274,14 @@ pub const CASES: [CaseSpec; 3] = [
     },
 ];
 
-/// A case ready to solve in f32: the epoch context (≈ 6 KB: keep it in static storage on a target), the six
-/// CubeSat plates, the fluxes at the true attitude.
+/// A case ready to solve in f32: the compact epoch context (dissertation albedo model, no quadrature table, so a few
+/// hundred bytes), the six CubeSat plates, the fluxes at the true attitude.
 #[derive(Debug, Clone)]
 pub struct SolveCase {
     /// The published case.
     pub spec: CaseSpec,
     /// Flux models' epoch context.
-    pub ctx: EpochContext<f32>,
+    pub ctx: CompactEpochContext<f32>,
     /// The plates (SPEC §7).
     pub plates: [Plate<f32>; 6],
     /// Absorbed fluxes at the truth (W/m²).
@@ -312,7 +314,7 @@ impl SolveCase {
     /// The epoch context of a case: geometry in f64, flux context in f32. Not inlined, so that its frame (the
     /// core builds the ≈ 6 KB context by value) is released before the solver runs.
     #[inline(never)]
-    fn context(spec: &CaseSpec) -> Result<EpochContext<f32>, DemoError> {
+    fn context(spec: &CaseSpec) -> Result<CompactEpochContext<f32>, DemoError> {
         let planet = Planet::Earth;
         let constants = planet.constants();
         let [hp, ha] = spec.altitudes_km;
@@ -332,7 +334,7 @@ impl SolveCase {
         )?;
         let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
             .with_albedo_model(AlbedoModel::Dissertation);
-        Ok(EpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?)
+        Ok(CompactEpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?)
     }
 
     /// Builds the case by value (host use).

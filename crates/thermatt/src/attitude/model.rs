@@ -12,19 +12,19 @@ pub const PLANET_NEGLIGIBLE_SIN2_THETA0: f64 = 0.01;
 
 /// The six-plate (or any) sensor set at one epoch, implementing [`FluxModel`] through [`flux::absorbed_with_jacobian`].
 #[derive(Debug, Clone, Copy)]
-pub struct PlateModel<'a, T> {
-    ctx: &'a EpochContext<T>,
+pub struct PlateModel<'a, T, const Q: usize = { crate::flux::quadrature::NODES }> {
+    ctx: &'a EpochContext<T, Q>,
     plates: &'a [Plate<T>],
 }
 
-impl<'a, T: RealField + Copy> PlateModel<'a, T> {
+impl<'a, T: RealField + Copy, const Q: usize> PlateModel<'a, T, Q> {
     /// Joins an epoch context and the plates.
-    pub fn new(ctx: &'a EpochContext<T>, plates: &'a [Plate<T>]) -> Self {
+    pub fn new(ctx: &'a EpochContext<T, Q>, plates: &'a [Plate<T>]) -> Self {
         PlateModel { ctx, plates }
     }
 
     /// The epoch context.
-    pub fn context(&self) -> &'a EpochContext<T> {
+    pub fn context(&self) -> &'a EpochContext<T, Q> {
         self.ctx
     }
 
@@ -34,7 +34,7 @@ impl<'a, T: RealField + Copy> PlateModel<'a, T> {
     }
 }
 
-impl<T: RealField + Copy> FluxModel<T> for PlateModel<'_, T> {
+impl<T: RealField + Copy, const Q: usize> FluxModel<T> for PlateModel<'_, T, Q> {
     fn sensor_count(&self) -> usize {
         self.plates.len()
     }

@@ -7,7 +7,7 @@
 
 use super::albedo::{reflection_angle, specular_k, DiffuseConstants};
 use super::planet_ir::PlanetIr;
-use super::quadrature::QuadratureTable;
+use super::quadrature::{QuadratureTable, NODES};
 use super::view_factor::{f2, f2_over_sin2, f3};
 use super::FluxError;
 use crate::planet::{IrModel, PlanetConstants};
@@ -134,9 +134,14 @@ pub struct EpochInfo {
     pub environment: FluxEnvironment,
 }
 
+/// An epoch context without room for the quadrature table: the dissertation's albedo model only, about 200 bytes
+/// instead of 6 KB (f32) / 12 KB (f64). For MCU stacks; asking it for [`AlbedoModel::Quadrature`] is
+/// [`FluxError::QuadratureUnavailable`].
+pub type CompactEpochContext<T> = EpochContext<T, 0>;
+
 /// The per-epoch context. Build once per epoch; evaluate with [`super::absorbed`] or [`super::incident`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EpochContext<T> {
+pub struct EpochContext<T, const Q: usize = NODES> {
     pub(crate) sun: Vector3<T>,
     pub(crate) solar_flux: T,
     pub(crate) albedo: T,
@@ -147,7 +152,7 @@ pub struct EpochContext<T> {
     pub(crate) ir_c1: T,
     pub(crate) ir_c2: T,
     pub(crate) model: AlbedoModel,
-    pub(crate) quadrature: QuadratureTable<T>,
+    pub(crate) quadrature: QuadratureTable<T, Q>,
     info: EpochInfo,
 }
 
@@ -159,7 +164,7 @@ fn unit(v: &Vector3<f64>) -> Result<Vector3<f64>, FluxError> {
     Ok(v / n)
 }
 
-impl<T: RealField + Copy> EpochContext<T> {
+impl<T: RealField + Copy, const Q: usize> EpochContext<T, Q> {
     /// Builds the context from the matrix B (1.20) (`v_orb = B v_eq`, e.g. [`crate::frames::equatorial_to_orbital`]),
     /// the Sun direction in equatorial XYZ (any non-zero length; normalised here) and the orbit radius r (m).
     ///
@@ -256,6 +261,12 @@ impl<T: RealField + Copy> EpochContext<T> {
         };
         let (c1, c2) = env.ir.coefficients(env.albedo, s_flux);
         let needs_table = env.albedo_model == AlbedoModel::Quadrature;
+        if needs_table && Q < NODES {
+            return Err(FluxError::QuadratureUnavailable {
+                capacity: Q,
+                needed: NODES,
+            });
+        }
         let quadrature = if needs_table {
             QuadratureTable::build(&sun, sin_t0)
         } else {
@@ -319,7 +330,7 @@ impl<T: RealField + Copy> EpochContext<T> {
     }
 
     /// The quadrature table (empty unless the model is [`AlbedoModel::Quadrature`]).
-    pub fn quadrature(&self) -> &QuadratureTable<T> {
+    pub fn quadrature(&self) -> &QuadratureTable<T, Q> {
         &self.quadrature
     }
 

@@ -5,6 +5,13 @@ use core::fmt;
 /// Errors of the flux models. Every variant carries the offending values (as f64).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FluxError {
+    /// The quadrature albedo model was asked of an epoch context without room for its node table.
+    QuadratureUnavailable {
+        /// The context's table capacity.
+        capacity: usize,
+        /// The nodes the rule needs.
+        needed: usize,
+    },
     /// A plate normal is zero, NaN or infinite.
     DegenerateNormal {
         /// Euclidean norm of the normal as given (NaN if a component is NaN).
@@ -83,6 +90,10 @@ pub enum FluxError {
 impl fmt::Display for FluxError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
+            FluxError::QuadratureUnavailable { capacity, needed } => write!(
+                f,
+                "quadrature albedo needs a {needed}-node table; this epoch context holds {capacity} (use EpochContext, not CompactEpochContext)"
+            ),
             FluxError::DegenerateNormal { norm } => write!(f, "degenerate plate normal (norm {norm})"),
             FluxError::DirectionCosinesNotUnit { norm } => write!(
                 f,

@@ -43,7 +43,7 @@ mod brute_force;
 #[cfg(test)]
 mod tests;
 
-pub use epoch::{AlbedoModel, EpochContext, EpochInfo, FluxEnvironment, Reflection};
+pub use epoch::{AlbedoModel, CompactEpochContext, EpochContext, EpochInfo, FluxEnvironment, Reflection};
 pub use error::FluxError;
 pub use planet_ir::PlanetIr;
 pub use plate::{cubesat6, Plate};
@@ -113,7 +113,7 @@ pub struct Incident<T> {
 /// The fluxes on a unit normal `n_orb` given in orbital (n, r, b) components.
 ///
 /// `n_orb` should be unit (it is when it comes from Aᵀ N_C with a [`Plate`] normal).
-pub fn incident<T: RealField + Copy>(ctx: &EpochContext<T>, n_orb: &Vector3<T>) -> Incident<T> {
+pub fn incident<T: RealField + Copy, const Q: usize>(ctx: &EpochContext<T, Q>, n_orb: &Vector3<T>) -> Incident<T> {
     let zero = T::zero();
     let (q_s, d_s) = direct::direct(n_orb, &ctx.sun, ctx.solar_flux, ctx.in_shadow);
     // φ₁ (1.73) as a function of cos ψ_n = −n₂ (1.58).
@@ -215,8 +215,8 @@ fn as_f64<T: RealField + Copy>(x: T) -> f64 {
 }
 
 /// Validates the call and runs `sink(index, sample)` for every sensor.
-fn for_each_sensor<T: RealField + Copy>(
-    ctx: &EpochContext<T>,
+fn for_each_sensor<T: RealField + Copy, const Q: usize>(
+    ctx: &EpochContext<T, Q>,
     sensors: &[Plate<T>],
     attitude: &Attitude<T>,
     outputs: usize,
@@ -273,8 +273,8 @@ fn for_each_sensor<T: RealField + Copy>(
 ///
 /// Errors: an empty sensor list, `out.len() != sensors.len()`, a non-finite attitude angle. Nothing is written
 /// on error.
-pub fn absorbed<T: RealField + Copy>(
-    ctx: &EpochContext<T>,
+pub fn absorbed<T: RealField + Copy, const Q: usize>(
+    ctx: &EpochContext<T, Q>,
     sensors: &[Plate<T>],
     attitude: &Attitude<T>,
     out: &mut [FluxSample<T>],
@@ -292,8 +292,8 @@ pub fn absorbed<T: RealField + Copy>(
 /// (W/m² per rad) into `jacobian`; the form a least-squares attitude solver uses.
 ///
 /// Errors as [`absorbed`]; `jacobian` must have the same length as `flux`.
-pub fn absorbed_with_jacobian<T: RealField + Copy>(
-    ctx: &EpochContext<T>,
+pub fn absorbed_with_jacobian<T: RealField + Copy, const Q: usize>(
+    ctx: &EpochContext<T, Q>,
     sensors: &[Plate<T>],
     attitude: &Attitude<T>,
     flux: &mut [T],

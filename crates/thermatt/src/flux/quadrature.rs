@@ -58,27 +58,31 @@ pub struct Node<T> {
 }
 
 /// The per-epoch node table. Only the first [`QuadratureTable::len`] nodes (the sunlit ones) are used.
+///
+/// `Q` is the capacity: [`NODES`] for the full rule (the default), or 0 for an epoch context that never uses the
+/// quadrature model ([`super::CompactEpochContext`]), which keeps the table's 6 KB (f32) off an MCU's stack.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct QuadratureTable<T> {
-    nodes: [Node<T>; NODES],
+pub struct QuadratureTable<T, const Q: usize = NODES> {
+    nodes: [Node<T>; Q],
     len: usize,
 }
 
-impl<T: RealField + Copy> QuadratureTable<T> {
+impl<T: RealField + Copy, const Q: usize> QuadratureTable<T, Q> {
     /// A table with no nodes (φ₂ = 0).
     pub fn empty() -> Self {
         QuadratureTable {
             nodes: [Node {
                 direction: Vector3::zeros(),
                 weight: T::zero(),
-            }; NODES],
+            }; Q],
             len: 0,
         }
     }
 
     /// Builds the table for the orbital-frame Sun unit vector `sun` and b₀ = sin θ₀ = R̄/r.
     ///
-    /// `sun` must be unit and `sin_t0` in (0, 1); the epoch context checks both.
+    /// `sun` must be unit and `sin_t0` in (0, 1); the epoch context checks both, and only builds a table whose
+    /// capacity `Q` holds the full rule ([`NODES`]).
     pub fn build(sun: &Vector3<f64>, sin_t0: f64) -> Self {
         let mut table = Self::empty();
         let b0 = sin_t0;

@@ -649,3 +649,26 @@ fn gradient_error_statistics() {
     assert!(worst64 < 1e-6 && worst32 < 5e-6);
     assert!(excluded < total / 20, "kink band excludes too much: {excluded}");
 }
+
+#[test]
+fn compact_context_matches_the_full_one_and_refuses_quadrature() {
+    // The compact context is the full one without the quadrature table: the dissertation model must give
+    // bit-identical fluxes and gradients.
+    let env = earth();
+    let sun = Vector3::new(0.3, -0.5, 0.812_403_840_463_596).normalize();
+    let full: EpochContext<f32> = ctx_at(&env, sun, 500e3);
+    let compact: CompactEpochContext<f32> = EpochContext::from_orbital_sun(&env, &sun, R_MEAN + 500e3).unwrap();
+    let plates = cubesat6::<f32>();
+    let att = crate::frames::Attitude::from_degrees(20.0f32, 70.0, 10.0).unwrap();
+    let (mut a, mut b) = ([FluxSample::default(); 6], [FluxSample::default(); 6]);
+    absorbed(&full, &plates, &att, &mut a).unwrap();
+    absorbed(&compact, &plates, &att, &mut b).unwrap();
+    assert_eq!(a, b);
+    assert!(core::mem::size_of::<CompactEpochContext<f32>>() < 512);
+    assert!(core::mem::size_of::<EpochContext<f32>>() > 6000);
+    let quad = env.with_albedo_model(AlbedoModel::Quadrature);
+    assert!(matches!(
+        CompactEpochContext::<f32>::from_orbital_sun(&quad, &sun, R_MEAN + 500e3),
+        Err(FluxError::QuadratureUnavailable { capacity: 0, .. })
+    ));
+}
