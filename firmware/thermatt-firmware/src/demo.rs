@@ -334,7 +334,12 @@ impl SolveCase {
         )?;
         let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
             .with_albedo_model(AlbedoModel::Dissertation);
-        Ok(CompactEpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?)
+        Ok(CompactEpochContext::<f32>::new(
+            &env,
+            &g.b_matrix,
+            &g.sun_eq,
+            g.radius_m,
+        )?)
     }
 
     /// Builds the case by value (host use).
