@@ -3,8 +3,10 @@
 //! The binary (`src/main.rs`) only dispatches; `host-tests` use this library to load fixtures the same way the
 //! CLI does.
 
+pub mod accuracy;
 pub mod commands;
 pub mod csv;
 pub mod ihcp_batch;
+pub mod plot;
 pub mod random_geometry;
 pub mod scenario;

@@ -30,6 +30,8 @@ enum Command {
     Ihcp(commands::ihcp::IhcpArgs),
     /// Sensor temperature trace from an absorbed-flux history.
     SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
+    /// A stability study of §3.2 on one case: CSV, Markdown table and figure.
+    Study(commands::study::StudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::RestartStudy(a) => commands::restart_study::run(a),
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
+        Command::Study(a) => commands::study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -8,6 +8,7 @@ pub mod replay;
 pub mod restart_study;
 pub mod simulate_sensor;
 pub mod solve;
+pub mod study;
 
 /// The error of a command: a message for the user. Commands never panic on input.
 #[derive(Debug)]
