@@ -32,6 +32,8 @@ enum Command {
     SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
     /// A stability study of §3.2 on one case: CSV, Markdown table and figure.
     Study(commands::study::StudyArgs),
+    /// Monte-Carlo accuracy campaign over random LEO geometries at several flux-noise levels.
+    Montecarlo(commands::montecarlo::MonteCarloArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
         Command::Study(a) => commands::study::run(a),
+        Command::Montecarlo(a) => commands::montecarlo::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

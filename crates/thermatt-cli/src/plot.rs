@@ -86,6 +86,8 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Logarithmic y axis.
     pub log_y: bool,
+    /// Logarithmic x axis (with a linear y axis only).
+    pub log_x: bool,
 }
 
 /// A figure: a caption over a grid of panels.
@@ -184,7 +186,9 @@ macro_rules! series_and_legend {
 }
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Result<(), String> {
-    let usable = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!panel.log_y || p.1 > 0.0);
+    let usable = |p: &(f64, f64)| {
+        p.0.is_finite() && p.1.is_finite() && (!panel.log_y || p.1 > 0.0) && (!panel.log_x || p.0 > 0.0)
+    };
     let pts = || panel.series.iter().flat_map(|s| s.points.iter().filter(|p| usable(p)));
     let (x0, x1) = finite_range(pts().map(|p| p.0)).map_or((0.0, 1.0), |(a, b)| padded(a, b));
     let mut builder = ChartBuilder::on(area);
@@ -206,6 +210,22 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(err)?;
+        series_and_legend!(chart, panel, usable);
+    } else if panel.log_x {
+        let (lo, hi) = finite_range(pts().map(|p| p.0)).unwrap_or((1e-3, 1.0));
+        let (y0, y1) = finite_range(pts().map(|p| p.1)).map_or((0.0, 1.0), |(a, b)| padded(a.min(0.0), b));
+        let mut chart = builder
+            .build_cartesian_2d((lo / 1.5..hi * 1.5).log_scale(), y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .x_label_formatter(&|v| format!("{v}"))
             .draw()
             .map_err(err)?;
         series_and_legend!(chart, panel, usable);

@@ -4,6 +4,7 @@
 pub mod flux;
 pub mod geometry;
 pub mod ihcp;
+pub mod montecarlo;
 pub mod replay;
 pub mod restart_study;
 pub mod simulate_sensor;

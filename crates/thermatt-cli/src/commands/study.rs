@@ -470,6 +470,7 @@ pub fn figure(r: &StudyReport) -> Figure {
                 y_label: "angle error (deg)".to_string(),
                 series,
                 log_y: false,
+                log_x: false,
             }
         })
         .collect();
