@@ -34,6 +34,10 @@ enum Command {
     Study(commands::study::StudyArgs),
     /// Monte-Carlo accuracy campaign over random LEO geometries at several flux-noise levels.
     Montecarlo(commands::montecarlo::MonteCarloArgs),
+    /// Heat maps and 1-D cuts of the functional J through the true attitude, local minima marked.
+    PlotCost(commands::plot_cost::PlotCostArgs),
+    /// Angles and J against the iteration number of single descents from given or random starts.
+    PlotConvergence(commands::plot_convergence::PlotConvergenceArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +52,8 @@ fn main() -> ExitCode {
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
         Command::Study(a) => commands::study::run(a),
         Command::Montecarlo(a) => commands::montecarlo::run(a),
+        Command::PlotCost(a) => commands::plot_cost::run(a),
+        Command::PlotConvergence(a) => commands::plot_convergence::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -384,6 +384,9 @@ fn both(stem: &Path) -> (PathBuf, PathBuf) {
 /// Writes `fig` to `stem.svg` and `stem.png`; returns the two paths.
 pub fn write_figure(stem: &Path, fig: &Figure) -> Result<Vec<PathBuf>, String> {
     register_fonts()?;
+    if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
+        ensure_dir(dir)?;
+    }
     let (svg, png) = both(stem);
     draw_figure(SVGBackend::new(&svg, fig.size).into_drawing_area(), fig)
         .map_err(|e| format!("{}: {e}", svg.display()))?;
@@ -395,6 +398,9 @@ pub fn write_figure(stem: &Path, fig: &Figure) -> Result<Vec<PathBuf>, String> {
 /// Writes heat maps side by side to `stem.svg` and `stem.png`; returns the two paths.
 pub fn write_heatmaps(stem: &Path, title: &str, maps: &[Heatmap], size: (u32, u32)) -> Result<Vec<PathBuf>, String> {
     register_fonts()?;
+    if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
+        ensure_dir(dir)?;
+    }
     let (svg, png) = both(stem);
     draw_heatmaps(SVGBackend::new(&svg, size).into_drawing_area(), title, maps)
         .map_err(|e| format!("{}: {e}", svg.display()))?;

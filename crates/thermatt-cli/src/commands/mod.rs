@@ -5,6 +5,8 @@ pub mod flux;
 pub mod geometry;
 pub mod ihcp;
 pub mod montecarlo;
+pub mod plot_convergence;
+pub mod plot_cost;
 pub mod replay;
 pub mod restart_study;
 pub mod simulate_sensor;
