@@ -76,11 +76,7 @@ impl Case {
     /// Loads a scenario with an `[attitude]`.
     pub fn load(path: &Path) -> Result<Case, CommandError> {
         let scenario = Scenario::load(path)?;
-        let stem = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("case")
-            .to_string();
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case").to_string();
         Case::from_scenario(scenario, &stem)
     }
 
@@ -191,7 +187,12 @@ impl FluxModel<f64> for ScaledModel<'_> {
         self.inner.sensor_count()
     }
 
-    fn evaluate(&self, attitude: &Attitude<f64>, flux: &mut [f64], jacobian: &mut [[f64; 3]]) -> Result<(), AttitudeError> {
+    fn evaluate(
+        &self,
+        attitude: &Attitude<f64>,
+        flux: &mut [f64],
+        jacobian: &mut [[f64; 3]],
+    ) -> Result<(), AttitudeError> {
         self.inner.evaluate(attitude, flux, jacobian)?;
         for q in flux.iter_mut() {
             *q *= self.scale;
@@ -303,7 +304,11 @@ pub fn determine<M: FluxModel<f64>>(
 
 /// One descent from the truth itself: the minimum of the true basin, i.e. the accuracy the method has when the
 /// restarts pick the right basin. In shadow yaw is held at 0, as the solver does.
-pub fn true_basin<M: FluxModel<f64>>(model: &M, measured: &[f64], truth: &Attitude<f64>) -> Result<Outcome, CommandError> {
+pub fn true_basin<M: FluxModel<f64>>(
+    model: &M,
+    measured: &[f64],
+    truth: &Attitude<f64>,
+) -> Result<Outcome, CommandError> {
     let problem = Problem::new(model, measured).map_err(cmd)?;
     let yaw = model.observability().yaw_observable;
     let mut cfg = DescentConfig::default();

@@ -129,12 +129,10 @@ pub struct Heatmap {
 }
 
 fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .filter(|v| v.is_finite())
-        .fold(None, |acc, v| match acc {
-            None => Some((v, v)),
-            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-        })
+    values.filter(|v| v.is_finite()).fold(None, |acc, v| match acc {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
 }
 
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
@@ -200,11 +198,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
     if panel.log_y {
         let (lo, hi) = finite_range(pts().map(|p| p.1)).unwrap_or((1e-3, 1.0));
         let (y0, y1) = (lo / 2.0, hi * 2.0);
-        let mut chart = builder
-            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-            .map_err(err)?;
+        let mut chart = builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(err)?;
         chart
             .configure_mesh()
+            .max_light_lines(1)
             .x_desc(&panel.x_label)
             .y_desc(&panel.y_label)
             .label_style((FONT, 13))
@@ -221,6 +218,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             .map_err(err)?;
         chart
             .configure_mesh()
+            .max_light_lines(1)
             .x_desc(&panel.x_label)
             .y_desc(&panel.y_label)
             .label_style((FONT, 13))
@@ -234,6 +232,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
         chart
             .configure_mesh()
+            .max_light_lines(1)
             .x_desc(&panel.x_label)
             .y_desc(&panel.y_label)
             .label_style((FONT, 13))
@@ -361,13 +360,20 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, map: &Heatmap
     cb.draw_series((0..steps).map(|k| {
         let a = lo + span * k as f64 / steps as f64;
         let b = lo + span * (k + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], scale_color((k as f64 + 0.5) / steps as f64).filled())
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            scale_color((k as f64 + 0.5) / steps as f64).filled(),
+        )
     }))
     .map_err(err)?;
     Ok(())
 }
 
-fn draw_heatmaps<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, maps: &[Heatmap]) -> Result<(), String> {
+fn draw_heatmaps<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    maps: &[Heatmap],
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, (FONT, 22)).map_err(err)?;
     let areas = root.split_evenly((1, maps.len().max(1)));

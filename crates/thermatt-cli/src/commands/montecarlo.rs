@@ -44,7 +44,7 @@ pub struct MonteCarloArgs {
     /// Output folder for `montecarlo.{csv,md,svg,png}` and `montecarlo-runs.csv`.
     #[arg(long, default_value = "docs/figures/accuracy")]
     pub out: PathBuf,
-    /// A reduced configuration for smoke tests: 24 geometries, 20 restarts.
+    /// A reduced configuration for smoke tests: 8 geometries, 10 restarts.
     #[arg(long)]
     pub small: bool,
     /// Hide the progress bar.
@@ -131,7 +131,14 @@ pub struct MonteCarloReport {
 /// A wrong basin: more than this error (deg).
 pub const WRONG_BASIN_DEG: f64 = 20.0;
 
-fn one(geo: &RandomGeometry, g: usize, level: usize, noise: f64, restarts: usize, seed: u64) -> Result<Run, CommandError> {
+fn one(
+    geo: &RandomGeometry,
+    g: usize,
+    level: usize,
+    noise: f64,
+    restarts: usize,
+    seed: u64,
+) -> Result<Run, CommandError> {
     let ctx = geo
         .context::<f64>(AlbedoModel::Dissertation)
         .ok_or_else(|| CommandError(format!("geometry {g}: flux context failed")))?;
@@ -205,7 +212,8 @@ pub fn campaign(
     } else {
         ProgressBar::hidden()
     };
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} determinations, {elapsed} elapsed, eta {eta}") {
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} determinations, {elapsed} elapsed, eta {eta}")
+    {
         bar.set_style(style);
     }
     let runs: Result<Vec<Run>, CommandError> = jobs
@@ -250,7 +258,13 @@ pub fn markdown(r: &MonteCarloReport) -> String {
     let _ = writeln!(s, "| noise 1σ | regime | runs | p50 ° | p90 ° | p95 ° | max ° | ambiguous | wrong basin | catch rate | true-basin p95 ° |");
     let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for m in &r.summaries {
-        let pct = |x: f64| if x.is_finite() { format!("{:.1} %", 100.0 * x) } else { "—".into() };
+        let pct = |x: f64| {
+            if x.is_finite() {
+                format!("{:.1} %", 100.0 * x)
+            } else {
+                "—".into()
+            }
+        };
         let _ = writeln!(
             s,
             "| {} % | {} | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} |",
@@ -264,8 +278,10 @@ pub fn markdown(r: &MonteCarloReport) -> String {
             pct(m.ambiguous_rate),
             pct(m.wrong_basin_rate),
             m.wrong_basin,
-            m.catch_rate
-                .map_or_else(|| "—".to_string(), |c| format!("{:.0} % ({}/{})", 100.0 * c, m.wrong_basin_flagged, m.wrong_basin)),
+            m.catch_rate.map_or_else(
+                || "—".to_string(),
+                |c| format!("{:.0} % ({}/{})", 100.0 * c, m.wrong_basin_flagged, m.wrong_basin)
+            ),
             cell(Some(m.true_basin_p95_deg), 2),
         );
     }
@@ -280,7 +296,10 @@ pub fn runs_csv(r: &MonteCarloReport) -> String {
         "# thermatt montecarlo: {} geometries, {} restarts, seed {}",
         r.geometries, r.restarts, r.seed
     );
-    let _ = writeln!(s, "geometry,noise,sunlit,altitude_km,gamma_s_deg,error_deg,true_basin_deg,ambiguous,cost");
+    let _ = writeln!(
+        s,
+        "geometry,noise,sunlit,altitude_km,gamma_s_deg,error_deg,true_basin_deg,ambiguous,cost"
+    );
     for x in &r.runs {
         let _ = writeln!(
             s,
@@ -345,11 +364,7 @@ pub fn figure(r: &MonteCarloReport, noise: &[f64]) -> Figure {
                     .collect();
                 e.sort_by(f64::total_cmp);
                 let n = e.len().max(1) as f64;
-                let pts = e
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &v)| (v, (k + 1) as f64 / n))
-                    .collect();
+                let pts = e.iter().enumerate().map(|(k, &v)| (v, (k + 1) as f64 / n)).collect();
                 Series::line(format!("{} % noise", 100.0 * d), pts, i)
             })
             .collect();
@@ -380,7 +395,7 @@ pub fn figure(r: &MonteCarloReport, noise: &[f64]) -> Figure {
 /// Runs the command.
 pub fn run(args: &MonteCarloArgs) -> Result<(), CommandError> {
     let (geometries, restarts) = if args.small {
-        (24, 20)
+        (8, 10)
     } else {
         (args.geometries, args.restarts)
     };

@@ -85,14 +85,21 @@ pub fn history<M: FluxModel<f64>>(
 pub fn plot_convergence(args: &PlotConvergenceArgs) -> Result<(Vec<PathBuf>, Vec<History>), CommandError> {
     let case = Case::load(&args.file)?;
     if !(args.noise_rel.is_finite() && args.noise_rel >= 0.0) {
-        return Err(CommandError(format!("--noise-rel {} must be finite and ≥ 0", args.noise_rel)));
+        return Err(CommandError(format!(
+            "--noise-rel {} must be finite and ≥ 0",
+            args.noise_rel
+        )));
     }
     let measured = noisy(&case.fluxes(), args.noise_rel, &mut stream(args.seed, &[1]));
     let model = PlateModel::new(&case.ctx, &case.plates);
     let problem = Problem::new(&model, &measured).map_err(cmd)?;
     let yaw_free = !case.in_shadow();
     let mut cfg = DescentConfig {
-        max_iterations: if args.small { args.max_iterations.min(15) } else { args.max_iterations },
+        max_iterations: if args.small {
+            args.max_iterations.min(15)
+        } else {
+            args.max_iterations
+        },
         ..DescentConfig::default()
     };
     cfg.free[1] = yaw_free;

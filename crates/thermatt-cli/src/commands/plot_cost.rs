@@ -36,7 +36,7 @@ pub struct PlotCostArgs {
     /// Seed of the restarts.
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
-    /// A reduced configuration for smoke tests: grid 21, 20 restarts.
+    /// A reduced configuration for smoke tests: grid 21, 10 restarts.
     #[arg(long)]
     pub small: bool,
 }
@@ -111,7 +111,9 @@ pub fn section<M: thermatt::attitude::FluxModel<f64>>(
                         continue;
                     }
                     if let (Some(x), Some(y)) = (neighbour(ix, dx, a), neighbour(iy, dy, b)) {
-                        if j.get(y * n + x).is_some_and(|&w| !(v < w)) {
+                        if j.get(y * n + x)
+                            .is_some_and(|&w| v.partial_cmp(&w) != Some(std::cmp::Ordering::Less))
+                        {
                             lowest = false;
                             break 'n;
                         }
@@ -129,7 +131,11 @@ pub fn section<M: thermatt::attitude::FluxModel<f64>>(
 /// Runs the command; returns the paths written.
 pub fn plot_cost(args: &PlotCostArgs) -> Result<Vec<PathBuf>, CommandError> {
     let case = Case::load(&args.file)?;
-    let (n, restarts) = if args.small { (21, 20) } else { (args.grid.max(3), args.restarts.max(1)) };
+    let (n, restarts) = if args.small {
+        (21, 10)
+    } else {
+        (args.grid.max(3), args.restarts.max(1))
+    };
     let measured = match &case.scenario.measurement {
         Some(m) => m.absorbed_flux_w_m2.clone(),
         None => case.fluxes(),
@@ -147,11 +153,7 @@ pub fn plot_cost(args: &PlotCostArgs) -> Result<Vec<PathBuf>, CommandError> {
         markers.push((truth_deg[a], truth_deg[b], true));
         let third = 3 - a - b;
         maps.push(Heatmap {
-            title: format!(
-                "{} at {:.1}°",
-                ["ϑ", "ψ", "γ"][third],
-                truth_deg[third]
-            ),
+            title: format!("{} at {:.1}°", ["ϑ", "ψ", "γ"][third], truth_deg[third]),
             x_label: NAMES[a].into(),
             y_label: NAMES[b].into(),
             x_range: range(a),
@@ -179,7 +181,8 @@ pub fn plot_cost(args: &PlotCostArgs) -> Result<Vec<PathBuf>, CommandError> {
 
     // 1-D cuts.
     let m = 4 * n;
-    let mut csv = String::from("# J (W²/m⁴) along each angle with the other two at the truth\naxis,angle_deg,cost_w2_m4\n");
+    let mut csv =
+        String::from("# J (W²/m⁴) along each angle with the other two at the truth\naxis,angle_deg,cost_w2_m4\n");
     let mut panels = Vec::new();
     for axis in 0..3 {
         let r = range(axis);
@@ -245,7 +248,11 @@ pub fn plot_cost(args: &PlotCostArgs) -> Result<Vec<PathBuf>, CommandError> {
     for c in sol.candidates() {
         let [p, y, r] = c.attitude.to_degrees();
         let e = crate::accuracy::errors(&c.attitude, &case.truth, sol.determined[1]).rotation_deg;
-        let _ = writeln!(md, "| {p:.2} | {y:.2} | {r:.2} | {:.3e} | {} | {e:.2} |", c.cost, c.hits);
+        let _ = writeln!(
+            md,
+            "| {p:.2} | {y:.2} | {r:.2} | {:.3e} | {} | {e:.2} |",
+            c.cost, c.hits
+        );
     }
     let md_path = PathBuf::from(format!("{}-cost-minima.md", stem.display()));
     write_text(&md_path, &md)?;

@@ -8,7 +8,8 @@
 //! | `orbit` | the solver's u, Ω or i off by δ (4.12–4.14), without and with 5 % flux noise | δ = 0, 0.05, 0.1, 0.15° |
 //! | `disturbance` | 1, 2 or 3 adjacent sensors' fluxes × (1 + d) (shadowing d < 0, reflection d > 0) | d = ±10, ±20, ±30 % |
 //!
-//! Noisy settings (flux-noise, the noisy orbit rows) are repeated over `--draws` seeded noise draws; the other
+//! Noisy settings (flux-noise, the noisy orbit rows) are repeated over `--draws` seeded noise draws (draw d uses
+//! the same standard normal per sensor at every level: common random numbers); the other
 //! settings are deterministic and run once. Each determination is the restart solver with `--restarts` random
 //! starts, and also one descent from the truth (the *true basin*), which separates the accuracy of the method from
 //! the choice of basin. Output: `OUT/<case>-<kind>.{csv,md,svg,png}`, and the Markdown table on stdout.
@@ -92,7 +93,7 @@ pub struct StudyArgs {
     /// Seed of the noise and restart streams.
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
-    /// A reduced configuration for smoke tests: 2 draws, 20 restarts.
+    /// A reduced configuration for smoke tests: 2 draws, 10 restarts.
     #[arg(long)]
     pub small: bool,
     /// Write the CSV and Markdown only, no figure.
@@ -179,7 +180,9 @@ impl Runner<'_> {
         let (mut wrong, mut amb) = (0usize, 0usize);
         let mut yaw_determined = true;
         for d in 0..draws as u64 {
-            let mut noise = stream(self.seed, &[path[0], path[1], d, 0]);
+            // Common random numbers: draw d uses the same N(0, 1) per sensor at every level and in every group,
+            // so that a curve against the level shows the level's effect, not a new noise realisation.
+            let mut noise = stream(self.seed, &[d, 0]);
             let measured = make(&mut noise);
             let mut rng = stream(self.seed, &[path[0], path[1], d, 1]);
             let (out, _) = determine(model, &measured, &self.case.truth, self.restarts, &mut rng)?;
@@ -242,7 +245,13 @@ pub fn adjacent_sensors(case: &Case, count: usize) -> Vec<usize> {
 }
 
 /// Runs a study on a case.
-pub fn run_study(case: &Case, kind: StudyKind, draws: usize, restarts: usize, seed: u64) -> Result<StudyReport, CommandError> {
+pub fn run_study(
+    case: &Case,
+    kind: StudyKind,
+    draws: usize,
+    restarts: usize,
+    seed: u64,
+) -> Result<StudyReport, CommandError> {
     let mut run = Runner {
         case,
         draws,
@@ -289,7 +298,9 @@ pub fn run_study(case: &Case, kind: StudyKind, draws: usize, restarts: usize, se
                                 + p.emissivity() * s.planet_ir_w_m2 * scale(2)
                         })
                         .collect();
-                    run.setting([gi as u64, li as u64], group, k, "%", false, &nominal, |_| measured.clone())?;
+                    run.setting([gi as u64, li as u64], group, k, "%", false, &nominal, |_| {
+                        measured.clone()
+                    })?;
                 }
             }
         }
@@ -431,7 +442,8 @@ pub fn markdown(r: &StudyReport) -> String {
             lvl,
             w.draws,
             cell(Some(w.pitch_deg), 3),
-            w.yaw_deg.map_or_else(|| "not determined".to_string(), |v| cell(Some(v), 3)),
+            w.yaw_deg
+                .map_or_else(|| "not determined".to_string(), |v| cell(Some(v), 3)),
             cell(Some(w.roll_deg), 3),
             cell(Some(w.rotation_p50_deg), 3),
             cell(Some(w.rotation_max_deg), 3),
@@ -509,7 +521,7 @@ pub fn write_outputs(r: &StudyReport, out: &Path, stem: &str, no_plot: bool) -> 
 /// The effective (draws, restarts) of the arguments.
 pub fn sizes(args: &StudyArgs) -> (usize, usize) {
     if args.small {
-        (2, 20)
+        (2, 10)
     } else {
         (args.draws.max(1), args.restarts)
     }
