@@ -490,10 +490,13 @@ pub fn figure(r: &StudyReport) -> Figure {
     let rows = panels.len().div_ceil(columns.max(1));
     Figure {
         title: format!(
-            "Case {} — {} study (median over {} draw(s), {} restarts)",
+            "Case {} — {} study ({}, {} restarts)",
             r.case,
             r.kind.name(),
-            r.draws,
+            match r.rows.iter().map(|w| w.draws).max().unwrap_or(1) {
+                1 => "one noise-free determination per level".to_string(),
+                n => format!("median over {n} noise draws"),
+            },
             r.restarts
         ),
         size: ((460 * columns.max(1) as u32).max(760), 60 + 380 * rows as u32),
