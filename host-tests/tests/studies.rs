@@ -162,3 +162,31 @@ fn montecarlo_is_reproducible_and_separates_shadow() {
         "negative noise is an error, not a panic"
     );
 }
+
+#[test]
+fn convergence_history_replays_the_descent() {
+    use thermatt::attitude::{descend, DescentConfig, Problem};
+    use thermatt_cli::commands::plot_convergence::history;
+    // The CLI records iterate k as the end of the same descent bounded at k iterations; the last entry must be
+    // the unbounded descent's end point, and with the safeguarded step J never rises along the history.
+    let c = case("case-1-1.toml");
+    let q = c.fluxes();
+    let model = PlateModel::new(&c.ctx, &c.plates);
+    let problem = Problem::new(&model, &q).unwrap_or_else(|e| panic!("{e}"));
+    let cfg = DescentConfig::default();
+    for start in [[0.0, 0.0, 0.0], [-40.0, -60.0, 70.0]] {
+        let s =
+            thermatt::frames::Attitude::from_degrees(start[0], start[1], start[2]).unwrap_or_else(|e| panic!("{e}"));
+        let h = history(&problem, &s, &cfg, &c.truth).unwrap_or_else(|e| panic!("{e}"));
+        let d = descend(&problem, &s, &cfg).unwrap_or_else(|e| panic!("{e}"));
+        let (k, last, cost) = *h.iterates.last().unwrap_or_else(|| panic!("empty history"));
+        assert_eq!(k, d.iterations);
+        assert_eq!(last.to_degrees(), d.attitude.to_degrees());
+        assert_eq!(cost.to_bits(), d.cost.to_bits());
+        assert!(
+            h.iterates.windows(2).all(|w| w[1].2 <= w[0].2),
+            "J must not rise: {start:?}"
+        );
+        assert_eq!(h.iterates.first().map(|x| x.0), Some(0));
+    }
+}
