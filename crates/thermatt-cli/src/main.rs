@@ -32,6 +32,14 @@ enum Command {
     SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
     /// NIST ITS-90 thermocouple conversion (types K and T), with cold-junction compensation.
     Tc(commands::tc::TcArgs),
+    /// A stability study of §3.2 on one case: CSV, Markdown table and figure.
+    Study(commands::study::StudyArgs),
+    /// Monte-Carlo accuracy campaign over random LEO geometries at several flux-noise levels.
+    Montecarlo(commands::montecarlo::MonteCarloArgs),
+    /// Heat maps and 1-D cuts of the functional J through the true attitude, local minima marked.
+    PlotCost(commands::plot_cost::PlotCostArgs),
+    /// Angles and J against the iteration number of single descents from given or random starts.
+    PlotConvergence(commands::plot_convergence::PlotConvergenceArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +53,10 @@ fn main() -> ExitCode {
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
         Command::Tc(a) => commands::tc::run(a),
+        Command::Study(a) => commands::study::run(a),
+        Command::Montecarlo(a) => commands::montecarlo::run(a),
+        Command::PlotCost(a) => commands::plot_cost::run(a),
+        Command::PlotConvergence(a) => commands::plot_convergence::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,10 +4,14 @@
 pub mod flux;
 pub mod geometry;
 pub mod ihcp;
+pub mod montecarlo;
+pub mod plot_convergence;
+pub mod plot_cost;
 pub mod replay;
 pub mod restart_study;
 pub mod simulate_sensor;
 pub mod solve;
+pub mod study;
 pub mod tc;
 
 /// The error of a command: a message for the user. Commands never panic on input.
