@@ -25,6 +25,7 @@
 //! | [`attitude`] | the least-squares problem (3.5), the conjugate-direction descent and random restarts |
 //! | [`sensor`] | sensor plates: materials, coatings, presets, lumped (1.2) and 1-D (1.4–1.7) forward models |
 //! | [`ihcp`] | online inverse heat conduction: absorbed flux (1.12) from plate temperatures |
+//! | [`estimator`] | end to end: timestamped temperatures → fluxes → attitude, with channel health and warm starts |
 //!
 //! ## Units and conventions
 //!
@@ -44,6 +45,7 @@
 
 pub mod attitude;
 pub mod epoch;
+pub mod estimator;
 pub mod flux;
 pub mod frames;
 pub mod ihcp;

@@ -1,0 +1,857 @@
+//! The end-to-end estimator: timestamped thermocouple temperatures → absorbed fluxes → attitude.
+//!
+//! This is the only module that joins the sensor side ([`crate::sensor`], [`crate::ihcp`]) and the attitude side
+//! ([`crate::epoch`], [`crate::flux`], [`crate::attitude`]). An [`Estimator`] owns
+//!
+//! * up to [`MAX_CHANNELS`] sensor [`Channel`]s, each a plate (normal, coating, thermal spec), an online inverse
+//!   solver ([`PlateEstimator`](crate::ihcp::PlateEstimator)) and a health state;
+//! * an [`EpochProvider`]: a Keplerian or TLE orbit, the Sun model and the planet constants;
+//! * the attitude-solver configuration and a seeded RNG for the random restarts.
+//!
+//! ## Use
+//!
+//! 1. [`Estimator::push`] one temperature sample per channel with its timestamp (seconds on the estimator's
+//!    clock; [`EpochProvider`] maps that clock onto the orbit and the Sun).
+//! 2. [`Estimator::estimate`] at a time t. Every channel's flux estimates carry the time they describe (the middle
+//!    of their sample interval), so the inverse solvers' lag is accounted for by *interpolating each channel's
+//!    estimate history at t*; t can be at most [`HealthConfig::max_hold_s`] later than a channel's newest estimate.
+//!    [`Estimator::aligned_time`] is the latest t at which every live channel has an estimate, and
+//!    [`Estimator::estimate_latest`] estimates there. The [`Estimate::data_age_s`] is then the solvers' lag.
+//!
+//! ## Health
+//!
+//! A channel is excluded, with an [`Exclusion`] reason, when the inverse solver rejected its samples (NaN or
+//! infinite reading — an open thermocouple reads NaN or full scale —, out of range, an impossible step such as a
+//! spike, repeated or backward timestamps), when its reading is bit-identical for
+//! [`HealthConfig::stuck_samples`] samples (stuck), when its newest accepted sample is older than
+//! [`HealthConfig::stale_after_s`] (stale), when it has no estimate yet (warm-up), or when its residual after the
+//! solve is an outlier ([`HealthConfig::outlier_sigma`]). A fault holds until [`HealthConfig::recovery_samples`]
+//! good samples arrived and every estimate at t was made after it. The remaining channels are solved if their
+//! normals span three dimensions; otherwise [`EstimatorError::NotEnoughSensors`] says which were excluded and
+//! why.
+//!
+//! ## Warm start
+//!
+//! An estimate within [`EstimatorConfig::warm_max_gap_s`] of the previous one starts a descent from the previous
+//! solution and adds [`EstimatorConfig::warm_restarts`] random restarts; otherwise (first estimate, long gap,
+//! leaving shadow, where yaw was held) it runs [`EstimatorConfig::cold_restarts`]. With a seeded RNG the output
+//! is bit-identical for the same input.
+
+mod channel;
+mod provider;
+
+pub use channel::{Channel, ChannelHealth, HISTORY};
+pub use provider::{EpochProvider, OrbitSource, SunSource};
+
+use crate::attitude::{
+    solve, AttitudeError, Candidate, Observability, PlateModel, Problem, RestartConfig, StopReason, MAX_CANDIDATES,
+    MAX_SENSORS,
+};
+use crate::epoch::EpochError;
+use crate::flux::{FluxError, Plate};
+use crate::frames::Attitude;
+use crate::ihcp::{BeckConfig, Flags, IhcpError, Sample};
+use crate::orbit::OrbitError;
+use crate::sensor::SensorSpec;
+use crate::sun::SunError;
+use channel::Aligned;
+use core::fmt;
+use nalgebra::{Matrix3, RealField, UnitQuaternion, Vector3};
+use rand_core::RngCore;
+
+/// The most channels an estimator holds (the attitude problem's [`MAX_SENSORS`]).
+pub const MAX_CHANNELS: usize = MAX_SENSORS;
+
+/// Why a channel was not used in an estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exclusion {
+    /// No sample accepted yet.
+    NoData,
+    /// The inverse solver has not produced an estimate yet (after start or a reset).
+    Warmup,
+    /// The newest estimate is older than t by more than the hold, i.e. the estimate time is ahead of the data.
+    NotYetEstimated,
+    /// The estimate time is older than the kept history.
+    TooOld,
+    /// A reading or its timestamp was NaN or infinite (an open thermocouple).
+    NonFinite,
+    /// A reading was outside the plausible range (an open thermocouple reading full scale).
+    OutOfRange,
+    /// A reading jumped further than any plausible flux can move it (a spike).
+    ImpossibleStep,
+    /// Timestamps repeated or went backwards.
+    BadTimestamp,
+    /// The newest accepted sample is older than the stale limit, or the estimates around t have a gap.
+    Stale,
+    /// The reading was bit-identical for too many samples.
+    Stuck,
+    /// The inverse solver's flux was implausible or it re-initialised.
+    FluxImplausible,
+    /// The channel's residual was an outlier against the other channels' fit.
+    Outlier,
+}
+
+impl Exclusion {
+    /// A short lower-case name (`no-data`, `warmup`, …, `outlier`) for files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Exclusion::NoData => "no-data",
+            Exclusion::Warmup => "warmup",
+            Exclusion::NotYetEstimated => "not-yet-estimated",
+            Exclusion::TooOld => "too-old",
+            Exclusion::NonFinite => "non-finite",
+            Exclusion::OutOfRange => "out-of-range",
+            Exclusion::ImpossibleStep => "impossible-step",
+            Exclusion::BadTimestamp => "bad-timestamp",
+            Exclusion::Stale => "stale",
+            Exclusion::Stuck => "stuck",
+            Exclusion::FluxImplausible => "flux-implausible",
+            Exclusion::Outlier => "outlier",
+        }
+    }
+
+    /// Whether this is a fault of the channel (as opposed to a normal start-up or alignment condition).
+    pub fn is_fault(self) -> bool {
+        !matches!(
+            self,
+            Exclusion::NoData | Exclusion::Warmup | Exclusion::NotYetEstimated | Exclusion::TooOld
+        )
+    }
+
+    /// The reason for a rejected sample's flags.
+    pub fn from_flags(flags: Flags) -> Exclusion {
+        if flags.contains(Flags::NON_FINITE) {
+            Exclusion::NonFinite
+        } else if flags.contains(Flags::OUT_OF_RANGE) {
+            Exclusion::OutOfRange
+        } else if flags.contains(Flags::IMPOSSIBLE_STEP) {
+            Exclusion::ImpossibleStep
+        } else if flags.contains(Flags::STALE_TIME) || flags.contains(Flags::NON_MONOTONE_TIME) {
+            Exclusion::BadTimestamp
+        } else {
+            Exclusion::FluxImplausible
+        }
+    }
+}
+
+impl fmt::Display for Exclusion {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Health thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HealthConfig {
+    /// A reading repeated bit-identically this many samples in a row is stuck (0 disables). With noise σ_T and
+    /// ADC quantum Δ, a chance repeat has probability ≈ Δ / (2 √π σ_T) per sample (≈ 6 % at σ_T = 0.05 K,
+    /// Δ = 0.01 K), so 10 in a row happens by chance with probability ≈ 10⁻¹¹.
+    pub stuck_samples: usize,
+    /// A channel whose newest accepted sample is this much older than the newest sample of any channel is stale
+    /// (s).
+    pub stale_after_s: f64,
+    /// Good samples needed after a fault before the channel is used again.
+    pub recovery_samples: usize,
+    /// Estimates within this time of the inverse solver's (re)initialisation are not used (s): the solver
+    /// starts from q = 0 and its error decays with time constant ≈ (2r + 1) Δt / 3 (`docs/IHCP.md`), so a
+    /// 1000 W/m² start-up error falls below 5 W/m² after ≈ 5.3 time constants, 2 (2r + 1) Δt.
+    pub warmup_s: f64,
+    /// How far t may lie beyond a channel's newest estimate, holding it (s).
+    pub max_hold_s: f64,
+    /// The longest gap between two estimates that is still interpolated (s).
+    pub max_bracket_s: f64,
+    /// Outlier test: when a normalised residual z_m = |r_m| / s_m, s_m² = σ_m² + (model_rel · q_m)² +
+    /// model_floor², exceeds `outlier_sigma`, or Σ z_m² exceeds its square, each channel is left out in turn;
+    /// the subset that fits within `outlier_sigma` with the lowest Σ z² is kept if that is at least four times
+    /// lower, and the channel left out is marked an outlier (0 disables).
+    pub outlier_sigma: f64,
+    /// Relative model uncertainty in the outlier test.
+    pub model_rel: f64,
+    /// Absolute model uncertainty in the outlier test (W/m²).
+    pub model_floor_w_m2: f64,
+}
+
+impl HealthConfig {
+    /// Defaults for a nominal sampling interval `dt_s` and `future_steps` r of the inverse solver: stuck after 10
+    /// samples, stale after 5 Δt, recovery after 5 good samples, warm-up 2 (2r + 1) Δt, hold ½ Δt, interpolate
+    /// across at most 3 Δt, outliers at 6 s_m with 5 % and 5 W/m² model uncertainty.
+    pub fn for_interval(dt_s: f64, future_steps: usize) -> Self {
+        HealthConfig {
+            stuck_samples: 10,
+            stale_after_s: 5.0 * dt_s,
+            recovery_samples: 5,
+            warmup_s: 2.0 * (2.0 * future_steps as f64 + 1.0) * dt_s,
+            max_hold_s: 0.5 * dt_s,
+            max_bracket_s: 3.0 * dt_s,
+            outlier_sigma: 6.0,
+            model_rel: 0.05,
+            model_floor_w_m2: 5.0,
+        }
+    }
+}
+
+/// Estimator settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig<T> {
+    /// The attitude solver (merge, ambiguity, pruning and descent settings; `restarts` is overridden by the two
+    /// counts below).
+    pub solver: RestartConfig<T>,
+    /// Random restarts added to the warm start.
+    pub warm_restarts: usize,
+    /// Random restarts of a cold solve.
+    pub cold_restarts: usize,
+    /// The previous solution is a warm start only if it is at most this old (s).
+    pub warm_max_gap_s: f64,
+    /// Health thresholds.
+    pub health: HealthConfig,
+}
+
+impl<T: RealField + Copy> EstimatorConfig<T> {
+    /// Defaults for a nominal sampling interval `dt_s` and inverse-solver `future_steps`: the default solver, 4
+    /// warm and 200 cold restarts, warm starts up to 60 s old, [`HealthConfig::for_interval`].
+    pub fn for_interval(dt_s: f64, future_steps: usize) -> Self {
+        EstimatorConfig {
+            solver: RestartConfig::default(),
+            warm_restarts: 4,
+            cold_restarts: 200,
+            warm_max_gap_s: 60.0,
+            health: HealthConfig::for_interval(dt_s, future_steps),
+        }
+    }
+}
+
+/// A set of channels as bits (bit m is channel m).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ChannelMask(pub u16);
+
+impl ChannelMask {
+    /// Whether channel `m` is in the set.
+    pub fn contains(self, m: usize) -> bool {
+        m < MAX_CHANNELS && self.0 & (1 << m) != 0
+    }
+
+    /// Adds channel `m`.
+    pub fn insert(&mut self, m: usize) {
+        if m < MAX_CHANNELS {
+            self.0 |= 1 << m;
+        }
+    }
+
+    /// Number of channels in the set.
+    pub fn count(self) -> usize {
+        self.0.count_ones() as usize
+    }
+}
+
+/// How an estimate was started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartKind {
+    /// From the previous solution plus a few random restarts.
+    Warm,
+    /// From random restarts only.
+    Cold,
+}
+
+/// One attitude estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct Estimate<T> {
+    /// The time the estimate describes (s, estimator clock).
+    pub t_s: f64,
+    /// Newest sample time minus `t_s` (s): how old the data behind the estimate is.
+    pub data_age_s: f64,
+    /// The attitude (ϑ, ψ, γ) in the definition ranges (rad).
+    pub attitude: Attitude<T>,
+    /// The DCM A (1.14): orbital (n, r, b) components → body components.
+    pub dcm_orbital_to_body: Matrix3<T>,
+    /// The Hamilton quaternion body → orbital (see [`crate::frames`]).
+    pub quaternion: UnitQuaternion<T>,
+    /// J at the attitude (W²/m⁴), over the used channels.
+    pub cost: T,
+    /// Number of channels.
+    pub channels: usize,
+    /// Residual q_model − q_measured per channel (W/m²); 0 for excluded channels.
+    pub residuals_w_m2: [T; MAX_CHANNELS],
+    /// Measured (aligned) absorbed flux per channel (W/m²), clamped at 0; 0 for channels with none.
+    pub measured_w_m2: [T; MAX_CHANNELS],
+    /// The inverse solver's σ_q per channel (W/m²); 0 for channels with none.
+    pub sigma_w_m2: [T; MAX_CHANNELS],
+    /// The channels used.
+    pub used: ChannelMask,
+    /// Why each unused channel was excluded.
+    pub exclusions: [Option<Exclusion>; MAX_CHANNELS],
+    /// The epoch's observability (yaw in shadow; Sun-only far from the planet).
+    pub observability: Observability,
+    /// Which of (ϑ, ψ, γ) were determined (yaw is held at 0 in shadow).
+    pub determined: [bool; 3],
+    /// The spacecraft is in the planet's shadow at `t_s`.
+    pub in_shadow: bool,
+    /// A distinct minimum fits nearly as well as the best.
+    pub ambiguous: bool,
+    /// The distinct minima, best first; `candidate_count` are valid.
+    pub candidates: [Option<Candidate<T>>; MAX_CANDIDATES],
+    /// Valid entries in `candidates`.
+    pub candidate_count: usize,
+    /// Why the best descent stopped.
+    pub stop: StopReason,
+    /// Warm or cold start.
+    pub start: StartKind,
+    /// Descents run.
+    pub descents: usize,
+    /// Model evaluations over all descents (a cost measure).
+    pub evaluations: usize,
+}
+
+impl<T: RealField + Copy> Estimate<T> {
+    /// The excluded channels that were excluded for a fault (not start-up or alignment).
+    pub fn faulted(&self) -> ChannelMask {
+        let mut m = ChannelMask::default();
+        for (i, e) in self.exclusions.iter().enumerate().take(self.channels) {
+            if e.is_some_and(Exclusion::is_fault) {
+                m.insert(i);
+            }
+        }
+        m
+    }
+}
+
+/// Errors of the estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EstimatorError {
+    /// More channels than [`MAX_CHANNELS`].
+    TooManyChannels {
+        /// The capacity.
+        max: usize,
+    },
+    /// A channel index beyond the channels added.
+    NoSuchChannel {
+        /// The index.
+        index: usize,
+        /// Channels added.
+        count: usize,
+    },
+    /// A temperature slice whose length differs from the channel count.
+    SampleCount {
+        /// Samples given.
+        samples: usize,
+        /// Channels added.
+        channels: usize,
+    },
+    /// A time is NaN or infinite.
+    NonFiniteTime {
+        /// The time (s).
+        t_s: f64,
+    },
+    /// No channel has a flux estimate yet.
+    NoEstimates,
+    /// Too few usable channels, or their normals do not span three dimensions.
+    NotEnoughSensors {
+        /// Channels usable.
+        usable: usize,
+        /// Smallest eigenvalue of Σ N Nᵀ over the usable normals (0 when fewer than three).
+        smallest_eigenvalue: f64,
+        /// Why the others were excluded.
+        exclusions: [Option<Exclusion>; MAX_CHANNELS],
+    },
+    /// The orbit could not be propagated.
+    Orbit(OrbitError),
+    /// The Sun model failed.
+    Sun(SunError),
+    /// The epoch geometry failed.
+    Epoch(EpochError),
+    /// The flux model rejected the epoch or a plate.
+    Flux(FluxError),
+    /// The inverse solver's configuration was rejected.
+    Ihcp(IhcpError),
+    /// The attitude solver failed.
+    Attitude(AttitudeError),
+    /// The solve produced a non-finite attitude or cost (never expected; guards the no-NaN contract).
+    NonFiniteOutput,
+}
+
+impl fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            EstimatorError::TooManyChannels { max } => write!(f, "at most {max} channels supported"),
+            EstimatorError::NoSuchChannel { index, count } => {
+                write!(f, "channel {index} does not exist ({count} channels)")
+            }
+            EstimatorError::SampleCount { samples, channels } => {
+                write!(f, "{samples} samples given for {channels} channels")
+            }
+            EstimatorError::NonFiniteTime { t_s } => write!(f, "time {t_s} s is not finite"),
+            EstimatorError::NoEstimates => f.write_str("no channel has a flux estimate yet"),
+            EstimatorError::NotEnoughSensors {
+                usable,
+                smallest_eigenvalue,
+                exclusions,
+            } => {
+                write!(
+                    f,
+                    "not enough sensors: {usable} usable, normals' smallest eigenvalue {smallest_eigenvalue}; excluded:"
+                )?;
+                let mut any = false;
+                for (i, e) in exclusions.iter().enumerate() {
+                    if let Some(e) = e {
+                        write!(f, " {i}={e}")?;
+                        any = true;
+                    }
+                }
+                if !any {
+                    f.write_str(" none")?;
+                }
+                Ok(())
+            }
+            EstimatorError::Orbit(e) => write!(f, "orbit: {e}"),
+            EstimatorError::Sun(e) => write!(f, "sun: {e}"),
+            EstimatorError::Epoch(e) => write!(f, "{e}"),
+            EstimatorError::Flux(e) => write!(f, "flux model: {e}"),
+            EstimatorError::Ihcp(e) => write!(f, "inverse heat conduction: {e}"),
+            EstimatorError::Attitude(e) => write!(f, "attitude solver: {e}"),
+            EstimatorError::NonFiniteOutput => f.write_str("the solve produced a non-finite result"),
+        }
+    }
+}
+
+/// Smallest eigenvalue of Σ N Nᵀ below which normals are said not to span 3-D (as in the attitude problem).
+const SPAN_TOLERANCE: f64 = 1e-4;
+
+/// The previous solution, for warm starts.
+#[derive(Debug, Clone, Copy)]
+struct Previous<T> {
+    t_s: f64,
+    attitude: Attitude<T>,
+    yaw_determined: bool,
+}
+
+/// The estimator: channels, epoch provider, solver configuration and restart RNG. See the module docs.
+#[derive(Debug, Clone)]
+pub struct Estimator<T, R> {
+    channels: [Option<Channel<T>>; MAX_CHANNELS],
+    count: usize,
+    provider: EpochProvider,
+    config: EstimatorConfig<T>,
+    rng: R,
+    previous: Option<Previous<T>>,
+    newest_sample_t_s: f64,
+}
+
+fn to_f64<T: RealField + Copy>(x: T) -> f64 {
+    x.to_subset().unwrap_or(f64::NAN)
+}
+
+impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
+    /// An estimator without channels; add them with [`Estimator::add_channel`].
+    pub fn new(provider: EpochProvider, config: EstimatorConfig<T>, rng: R) -> Self {
+        Estimator {
+            channels: [None; MAX_CHANNELS],
+            count: 0,
+            provider,
+            config,
+            rng,
+            previous: None,
+            newest_sample_t_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Adds a channel: plate `spec` with body-frame normal `normal_body`, inverse solver configured by `beck`.
+    /// Returns its index.
+    pub fn add_channel(
+        &mut self,
+        spec: &SensorSpec,
+        normal_body: Vector3<T>,
+        beck: BeckConfig,
+    ) -> Result<usize, EstimatorError> {
+        let index = self.count;
+        let slot = self
+            .channels
+            .get_mut(index)
+            .ok_or(EstimatorError::TooManyChannels { max: MAX_CHANNELS })?;
+        *slot = Some(Channel::new(spec, normal_body, beck)?);
+        self.count += 1;
+        Ok(index)
+    }
+
+    /// Number of channels.
+    pub fn channel_count(&self) -> usize {
+        self.count
+    }
+
+    /// A channel.
+    pub fn channel(&self, index: usize) -> Option<&Channel<T>> {
+        self.channels.get(index).and_then(Option::as_ref)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EstimatorConfig<T> {
+        &self.config
+    }
+
+    /// The epoch provider.
+    pub fn provider(&self) -> &EpochProvider {
+        &self.provider
+    }
+
+    /// Forgets the previous solution, so that the next estimate starts cold.
+    pub fn forget_solution(&mut self) {
+        self.previous = None;
+    }
+
+    /// Feeds one sample to channel `index`; returns the inverse solver's flags on it.
+    pub fn push(&mut self, index: usize, sample: Sample<T>) -> Result<Flags, EstimatorError> {
+        let count = self.count;
+        let health = self.config.health;
+        let ch = self
+            .channels
+            .get_mut(index)
+            .and_then(Option::as_mut)
+            .ok_or(EstimatorError::NoSuchChannel { index, count })?;
+        let flags = ch.push(sample, &health);
+        if !flags.contains(Flags::REJECTED) && sample.t_s > self.newest_sample_t_s {
+            self.newest_sample_t_s = sample.t_s;
+        }
+        Ok(flags)
+    }
+
+    /// Feeds one sample per channel, all taken at `t_s`, readings `temps_k` in channel order (K). Returns the
+    /// union of the flags.
+    pub fn push_all(&mut self, t_s: f64, temps_k: &[T]) -> Result<Flags, EstimatorError> {
+        if temps_k.len() != self.count {
+            return Err(EstimatorError::SampleCount {
+                samples: temps_k.len(),
+                channels: self.count,
+            });
+        }
+        let mut all = Flags::NONE;
+        for (i, &y) in temps_k.iter().enumerate() {
+            all |= self.push(i, Sample::new(t_s, y))?;
+        }
+        Ok(all)
+    }
+
+    /// The newest accepted sample time over all channels (s), if any.
+    pub fn newest_sample_t_s(&self) -> Option<f64> {
+        self.newest_sample_t_s.is_finite().then_some(self.newest_sample_t_s)
+    }
+
+    /// The latest time at which every live channel has a flux estimate: the earliest of their newest estimate
+    /// times. A channel is live when it has no active fault and its newest accepted sample is within
+    /// [`HealthConfig::stale_after_s`] of the newest of all; if none is, the newest estimate of any channel.
+    pub fn aligned_time(&self) -> Option<f64> {
+        let stale = self.config.health.stale_after_s;
+        let newest = self.newest_sample_t_s;
+        let live = |c: &&Channel<T>| {
+            let h = c.health();
+            h.fault.is_none() && h.last_accepted_t_s.is_some_and(|t| newest - t <= stale)
+        };
+        let t = self
+            .channels
+            .iter()
+            .flatten()
+            .filter(live)
+            .filter_map(Channel::newest_estimate_t_s)
+            .fold(f64::INFINITY, f64::min);
+        if t.is_finite() {
+            return Some(t);
+        }
+        let any = self
+            .channels
+            .iter()
+            .flatten()
+            .filter_map(Channel::newest_estimate_t_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        any.is_finite().then_some(any)
+    }
+
+    /// Estimates at [`Estimator::aligned_time`].
+    pub fn estimate_latest(&mut self) -> Result<Estimate<T>, EstimatorError> {
+        let t = self.aligned_time().ok_or(EstimatorError::NoEstimates)?;
+        self.estimate(t)
+    }
+
+    /// Estimates the attitude at `t_s`. See the module docs for alignment, exclusion and warm starts.
+    pub fn estimate(&mut self, t_s: f64) -> Result<Estimate<T>, EstimatorError> {
+        if !t_s.is_finite() {
+            return Err(EstimatorError::NonFiniteTime { t_s });
+        }
+        let geometry = self.provider.geometry(t_s)?;
+        let ctx = self.provider.context::<T>(&geometry)?;
+        let health = self.config.health;
+        let newest = self.newest_sample_t_s;
+
+        let zero = T::zero();
+        let mut measured = [zero; MAX_CHANNELS];
+        let mut sigma = [zero; MAX_CHANNELS];
+        let mut exclusions: [Option<Exclusion>; MAX_CHANNELS] = [None; MAX_CHANNELS];
+        let mut used = ChannelMask::default();
+        for (m, slot) in self.channels.iter_mut().enumerate().take(self.count) {
+            let Some(ch) = slot.as_mut() else { continue };
+            match ch.align(t_s, newest, &health) {
+                Aligned::Flux(q, s) => {
+                    if let (Some(mq), Some(ms)) = (measured.get_mut(m), sigma.get_mut(m)) {
+                        // The inverse solver's flux of a dark face scatters about 0; absorbed flux cannot be
+                        // negative, and the problem rejects it, so clamp.
+                        *mq = q.max(zero);
+                        *ms = s;
+                    }
+                    used.insert(m);
+                }
+                Aligned::Excluded(reason) => {
+                    if let Some(e) = exclusions.get_mut(m) {
+                        *e = Some(reason);
+                    }
+                }
+            }
+        }
+
+        let warm = self.previous.filter(|p| {
+            let gap = t_s - p.t_s;
+            gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || geometry.in_shadow)
+        });
+        let warm_start = warm.map(|p| [p.attitude]);
+        let mut run = self.solve_subset(
+            &ctx,
+            used,
+            &measured,
+            &exclusions,
+            warm_start.as_ref().map_or(&[][..], |s| &s[..]),
+            warm.is_none(),
+        )?;
+
+        // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
+        // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
+        if health.outlier_sigma > 0.0 && used.count() > 3 {
+            let (worst, total) = self.worst_z(&run, used, &measured, &sigma);
+            let k2 = health.outlier_sigma * health.outlier_sigma;
+            if worst > health.outlier_sigma || total > k2 {
+                let starts = [
+                    warm.map_or(run.solution_attitude, |p| p.attitude),
+                    run.solution_attitude,
+                ];
+                let mut best: Option<(usize, f64, Run<T>)> = None;
+                for m in (0..self.count).filter(|&m| used.contains(m)) {
+                    let mut fewer = used;
+                    fewer.0 &= !(1u16 << m);
+                    if !(span(self.plates(fewer).as_slice(), fewer.count()) > SPAN_TOLERANCE) {
+                        continue;
+                    }
+                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &exclusions, &starts, false) else {
+                        continue;
+                    };
+                    run.descents += r2.descents;
+                    run.evaluations += r2.evaluations;
+                    let (z, t2) = self.worst_z(&r2, fewer, &measured, &sigma);
+                    if z <= health.outlier_sigma && best.as_ref().is_none_or(|(_, bt, _)| t2 < *bt) {
+                        best = Some((m, t2, r2));
+                    }
+                }
+                if let Some((m, t2, r2)) = best {
+                    // Accept only a clear improvement: the rest fits within its uncertainty and the normalised
+                    // cost falls fourfold.
+                    if t2 * 4.0 < total {
+                        let (descents, evaluations) = (run.descents, run.evaluations);
+                        run = r2;
+                        run.descents = descents;
+                        run.evaluations = evaluations;
+                        used.0 &= !(1u16 << m);
+                        if let Some(e) = exclusions.get_mut(m) {
+                            *e = Some(Exclusion::Outlier);
+                        }
+                    }
+                }
+            }
+        }
+
+        let sol = run.solution;
+        let attitude = sol.attitude;
+        if !(sol.cost.is_finite()
+            && attitude.pitch.is_finite()
+            && attitude.yaw.is_finite()
+            && attitude.roll.is_finite())
+        {
+            return Err(EstimatorError::NonFiniteOutput);
+        }
+        let mut residuals = [zero; MAX_CHANNELS];
+        for (k, m) in (0..self.count).filter(|&m| used.contains(m)).enumerate() {
+            if let (Some(slot), Some(&r)) = (residuals.get_mut(m), run.residuals.get(k)) {
+                *slot = r;
+            }
+        }
+        self.previous = Some(Previous {
+            t_s,
+            attitude,
+            yaw_determined: sol.determined[1],
+        });
+        Ok(Estimate {
+            t_s,
+            data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
+            attitude,
+            dcm_orbital_to_body: attitude.matrix_a(),
+            quaternion: sol.quaternion,
+            cost: sol.cost,
+            channels: self.count,
+            residuals_w_m2: residuals,
+            measured_w_m2: measured,
+            sigma_w_m2: sigma,
+            used,
+            exclusions,
+            observability: sol.observability,
+            determined: sol.determined,
+            in_shadow: geometry.in_shadow,
+            ambiguous: sol.ambiguous,
+            candidates: sol.candidates,
+            candidate_count: sol.candidate_count,
+            stop: sol.best_descent.stop,
+            start: if warm.is_some() {
+                StartKind::Warm
+            } else {
+                StartKind::Cold
+            },
+            descents: run.descents,
+            evaluations: run.evaluations,
+        })
+    }
+
+    /// The largest normalised residual |r_m| / s_m of a run over the channels in `mask` and the sum of their
+    /// squares (see [`HealthConfig::outlier_sigma`]).
+    fn worst_z(
+        &self,
+        run: &Run<T>,
+        mask: ChannelMask,
+        measured: &[T; MAX_CHANNELS],
+        sigma: &[T; MAX_CHANNELS],
+    ) -> (f64, f64) {
+        let h = &self.config.health;
+        let (mut worst, mut total) = (0.0f64, 0.0f64);
+        for (k, m) in (0..self.count).filter(|&m| mask.contains(m)).enumerate() {
+            let r = run.residuals.get(k).copied().map(to_f64).unwrap_or(0.0);
+            let q = measured.get(m).copied().map(to_f64).unwrap_or(0.0);
+            let s = sigma.get(m).copied().map(to_f64).unwrap_or(0.0);
+            let (rel, floor) = (h.model_rel * q, h.model_floor_w_m2);
+            let sm = libm::sqrt(s * s + rel * rel + floor * floor);
+            let z = libm::fabs(r) / sm;
+            worst = worst.max(z);
+            total += z * z;
+        }
+        (worst, total)
+    }
+
+    /// The plates of the channels in `mask`, packed in channel order.
+    fn plates(&self, mask: ChannelMask) -> PackedPlates<T> {
+        let mut out = PackedPlates {
+            plates: [None; MAX_CHANNELS],
+            len: 0,
+        };
+        for (m, ch) in self.channels.iter().enumerate().take(self.count) {
+            if let (true, Some(ch)) = (mask.contains(m), ch) {
+                if let Some(slot) = out.plates.get_mut(out.len) {
+                    *slot = Some(*ch.plate());
+                    out.len += 1;
+                }
+            }
+        }
+        out
+    }
+
+    fn solve_subset(
+        &mut self,
+        ctx: &crate::flux::EpochContext<T>,
+        mask: ChannelMask,
+        measured: &[T; MAX_CHANNELS],
+        exclusions: &[Option<Exclusion>; MAX_CHANNELS],
+        starts: &[Attitude<T>],
+        cold: bool,
+    ) -> Result<Run<T>, EstimatorError> {
+        let packed = self.plates(mask);
+        let n = packed.len;
+        let smallest = span(packed.as_slice(), n);
+        if n < 3 || !(smallest > SPAN_TOLERANCE) {
+            return Err(EstimatorError::NotEnoughSensors {
+                usable: n,
+                smallest_eigenvalue: if n < 3 { 0.0 } else { smallest },
+                exclusions: *exclusions,
+            });
+        }
+        let Some(filler) = packed.plates.first().copied().flatten() else {
+            return Err(EstimatorError::NotEnoughSensors {
+                usable: 0,
+                smallest_eigenvalue: 0.0,
+                exclusions: *exclusions,
+            });
+        };
+        let mut plates = [filler; MAX_CHANNELS];
+        for (slot, p) in plates.iter_mut().zip(packed.as_slice()) {
+            if let Some(p) = p {
+                *slot = *p;
+            }
+        }
+        let mut q = [T::zero(); MAX_CHANNELS];
+        let mut k = 0usize;
+        for (m, &v) in measured.iter().enumerate().take(self.count) {
+            if mask.contains(m) {
+                if let Some(slot) = q.get_mut(k) {
+                    *slot = v;
+                }
+                k += 1;
+            }
+        }
+        let (Some(plates), Some(q)) = (plates.get(..n), q.get(..n)) else {
+            return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
+        };
+        let model = PlateModel::new(ctx, plates);
+        let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
+        let mut cfg = self.config.solver;
+        cfg.restarts = if cold {
+            self.config.cold_restarts.max(1)
+        } else {
+            self.config.warm_restarts
+        };
+        let solution = solve(&problem, &cfg, starts, &mut self.rng).map_err(EstimatorError::Attitude)?;
+        let eval = problem.evaluate(&solution.attitude).map_err(EstimatorError::Attitude)?;
+        Ok(Run {
+            solution,
+            solution_attitude: solution.attitude,
+            residuals: eval.residual,
+            descents: solution.restarts,
+            evaluations: solution.evaluations,
+        })
+    }
+}
+
+/// Plates of a channel subset, packed.
+struct PackedPlates<T> {
+    plates: [Option<Plate<T>>; MAX_CHANNELS],
+    len: usize,
+}
+
+impl<T: Copy> PackedPlates<T> {
+    fn as_slice(&self) -> &[Option<Plate<T>>] {
+        self.plates.get(..self.len).unwrap_or(&[])
+    }
+}
+
+/// One solve over a subset.
+struct Run<T> {
+    solution: crate::attitude::Solution<T>,
+    solution_attitude: Attitude<T>,
+    /// Residuals in packed order.
+    residuals: [T; MAX_SENSORS],
+    descents: usize,
+    evaluations: usize,
+}
+
+/// The smallest eigenvalue of Σ N Nᵀ over the plates (f64).
+fn span<T: RealField + Copy>(plates: &[Option<Plate<T>>], n: usize) -> f64 {
+    if n < 3 {
+        return 0.0;
+    }
+    let mut s = Matrix3::<f64>::zeros();
+    for p in plates.iter().flatten() {
+        let v = p.normal_body();
+        let v = Vector3::new(to_f64(v.x), to_f64(v.y), to_f64(v.z));
+        s += v * v.transpose();
+    }
+    s.symmetric_eigenvalues().iter().fold(f64::INFINITY, |a, &b| a.min(b))
+}
+
+#[cfg(test)]
+mod tests;
