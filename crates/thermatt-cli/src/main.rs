@@ -26,6 +26,10 @@ enum Command {
     Ihcp(commands::ihcp::IhcpArgs),
     /// Sensor temperature trace from an absorbed-flux history.
     SimulateSensor(commands::simulate_sensor::SimulateSensorArgs),
+    /// Thermocouple traces, true attitude and true fluxes of a whole simulated pass.
+    SimulatePass(commands::simulate_pass::SimulatePassArgs),
+    /// The end-to-end estimator over a pass: temperatures → fluxes → attitude, with errors against the truth.
+    Run(commands::run::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +40,8 @@ fn main() -> ExitCode {
         Command::Solve(a) => commands::solve::run(a),
         Command::Ihcp(a) => commands::ihcp::run(a).map_err(commands::CommandError),
         Command::SimulateSensor(a) => commands::simulate_sensor::run(a).map_err(commands::CommandError),
+        Command::SimulatePass(a) => commands::simulate_pass::run(a),
+        Command::Run(a) => commands::run::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,6 +4,8 @@
 pub mod flux;
 pub mod geometry;
 pub mod ihcp;
+pub mod run;
+pub mod simulate_pass;
 pub mod simulate_sensor;
 pub mod solve;
 

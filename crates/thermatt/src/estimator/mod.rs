@@ -204,11 +204,16 @@ pub struct EstimatorConfig<T> {
     pub warm_max_gap_s: f64,
     /// Health thresholds.
     pub health: HealthConfig,
+    /// When a warm-started solve is ambiguous, report the candidate that fits within the ambiguity threshold and
+    /// lies closest to the previous solution instead of the lowest J (tracking continuity); the estimate's
+    /// `ambiguous` flag stays set.
+    pub prefer_continuity: bool,
 }
 
 impl<T: RealField + Copy> EstimatorConfig<T> {
     /// Defaults for a nominal sampling interval `dt_s` and inverse-solver `future_steps`: the default solver, 4
-    /// warm and 200 cold restarts, warm starts up to 60 s old, [`HealthConfig::for_interval`].
+    /// warm and 200 cold restarts, warm starts up to 60 s old, [`HealthConfig::for_interval`], continuity
+    /// preference on.
     pub fn for_interval(dt_s: f64, future_steps: usize) -> Self {
         EstimatorConfig {
             solver: RestartConfig::default(),
@@ -216,6 +221,7 @@ impl<T: RealField + Copy> EstimatorConfig<T> {
             cold_restarts: 200,
             warm_max_gap_s: 60.0,
             health: HealthConfig::for_interval(dt_s, future_steps),
+            prefer_continuity: true,
         }
     }
 }
@@ -295,6 +301,9 @@ pub struct Estimate<T> {
     pub stop: StopReason,
     /// Warm or cold start.
     pub start: StartKind,
+    /// The attitude is not the lowest-J candidate but the one closest to the previous solution
+    /// ([`EstimatorConfig::prefer_continuity`]).
+    pub continuity_choice: bool,
     /// Descents run.
     pub descents: usize,
     /// Model evaluations over all descents (a cost measure).
@@ -706,6 +715,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             } else {
                 StartKind::Cold
             },
+            continuity_choice: run.continuity,
             descents: run.descents,
             evaluations: run.evaluations,
         })
@@ -805,10 +815,32 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         } else {
             self.config.warm_restarts
         };
-        let solution = solve(&problem, &cfg, starts, &mut self.rng).map_err(EstimatorError::Attitude)?;
+        let mut solution = solve(&problem, &cfg, starts, &mut self.rng).map_err(EstimatorError::Attitude)?;
+        let mut continuity = false;
+        if let (true, true, Some(prev)) = (self.config.prefer_continuity, solution.ambiguous, starts.first()) {
+            let floor = cfg.ambiguity_floor_w2_m4 * nalgebra::convert::<f64, T>(n as f64);
+            let threshold = cfg.ambiguity_ratio * solution.cost + floor;
+            let closest = solution
+                .candidates()
+                .filter(|c| c.cost <= threshold)
+                .min_by(|a, b| {
+                    let (da, db) = (a.attitude.rotation_angle_to(prev), b.attitude.rotation_angle_to(prev));
+                    da.partial_cmp(&db).unwrap_or(core::cmp::Ordering::Equal)
+                })
+                .copied();
+            if let Some(c) = closest {
+                if c.attitude.rotation_angle_to(&solution.attitude) > cfg.merge_angle_rad {
+                    solution.attitude = c.attitude;
+                    solution.cost = c.cost;
+                    solution.quaternion = c.attitude.quaternion();
+                    continuity = true;
+                }
+            }
+        }
         let eval = problem.evaluate(&solution.attitude).map_err(EstimatorError::Attitude)?;
         Ok(Run {
             solution,
+            continuity,
             solution_attitude: solution.attitude,
             residuals: eval.residual,
             descents: solution.restarts,
@@ -832,6 +864,8 @@ impl<T: Copy> PackedPlates<T> {
 /// One solve over a subset.
 struct Run<T> {
     solution: crate::attitude::Solution<T>,
+    /// The continuity preference replaced the lowest-J candidate.
+    continuity: bool,
     solution_attitude: Attitude<T>,
     /// Residuals in packed order.
     residuals: [T; MAX_SENSORS],
