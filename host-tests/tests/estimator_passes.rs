@@ -34,7 +34,11 @@ fn case2_shadow_arc_flags_yaw_and_keeps_pitch_roll() {
     assert!(s.shadow_epochs >= 50, "{}", s.shadow_epochs);
     assert!(s.shadow_pitch_roll_p95_deg <= 3.0, "{}", s.shadow_pitch_roll_p95_deg);
     // Every shadow row says yaw was not determined.
-    let rows: Vec<&str> = csv.lines().skip(1).filter(|l| l.split(',').nth(12) == Some("1")).collect();
+    let rows: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(12) == Some("1"))
+        .collect();
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|l| l.split(',').nth(13) == Some("0")));
 }

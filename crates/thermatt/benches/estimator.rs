@@ -109,7 +109,11 @@ fn primed<T: RealField + Copy>(cold_restarts: usize) -> (Estimator<T, Xoshiro256
 fn bench_warm<T: RealField + Copy>(c: &mut Criterion, name: &str) {
     let (e, t) = primed::<T>(200);
     c.bench_function(name, |b| {
-        b.iter_batched(|| e.clone(), |mut e| black_box(e.estimate(black_box(t)).unwrap()), BatchSize::SmallInput)
+        b.iter_batched(
+            || e.clone(),
+            |mut e| black_box(e.estimate(black_box(t)).unwrap()),
+            BatchSize::SmallInput,
+        )
     });
 }
 
@@ -119,7 +123,11 @@ fn bench_cold(c: &mut Criterion) {
     let mut group = c.benchmark_group("estimator cold");
     group.sample_size(20);
     group.bench_function("cold estimate, 1000 restarts, f64", |b| {
-        b.iter_batched(|| e.clone(), |mut e| black_box(e.estimate(black_box(t)).unwrap()), BatchSize::SmallInput)
+        b.iter_batched(
+            || e.clone(),
+            |mut e| black_box(e.estimate(black_box(t)).unwrap()),
+            BatchSize::SmallInput,
+        )
     });
     group.finish();
 }

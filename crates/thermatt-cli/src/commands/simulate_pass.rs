@@ -358,9 +358,11 @@ pub struct SimRow {
     pub in_shadow: bool,
 }
 
+// Six of these live in a Vec for one pass; the size difference does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Forward {
     Lumped(LumpedPlate<f64>),
-    Slab(Box<Slab<f64, FORWARD_NODES>>),
+    Slab(Slab<f64, FORWARD_NODES>),
 }
 
 /// Simulates the pass; `progress(done, total)` is called every sample.
@@ -373,7 +375,7 @@ pub fn simulate(pass: &PassFile, progress: &mut dyn FnMut(usize, usize)) -> Resu
         .iter()
         .map(|_| match spec.thermocouples {
             Thermocouples::Plate => LumpedPlate::new(&spec, t0_k).map(Forward::Lumped),
-            Thermocouples::FrontAndBack => Slab::new(&spec, t0_k).map(|s| Forward::Slab(Box::new(s))),
+            Thermocouples::FrontAndBack => Slab::new(&spec, t0_k).map(Forward::Slab),
         })
         .collect::<Result<_, _>>()
         .map_err(|e| err(e.to_string()))?;
