@@ -101,8 +101,48 @@ fn nadir_error_deg(e: &Estimate<f64>, t: &thermatt::frames::Attitude<f64>) -> f6
     a.dot(&b).clamp(-1.0, 1.0).acos().to_degrees()
 }
 
+/// One estimate, for the plot.
+#[derive(Debug, Clone, Copy)]
+pub struct EpochRecord {
+    /// Estimate time (s).
+    pub t_s: f64,
+    /// Rotation error (deg), when the estimate succeeded.
+    pub error_deg: Option<f64>,
+    /// Pitch/roll (nadir) error (deg).
+    pub pitch_roll_error_deg: Option<f64>,
+    /// In shadow.
+    pub in_shadow: bool,
+    /// Ambiguous.
+    pub ambiguous: bool,
+    /// Channels excluded for a fault.
+    pub faulted: usize,
+    /// The estimate failed (after warm-up).
+    pub failed: bool,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The per-epoch CSV.
+    pub csv: String,
+    /// The summary.
+    pub summary: RunSummary,
+    /// Per-epoch records for the plot.
+    pub records: Vec<EpochRecord>,
+}
+
 /// Runs the estimator; returns the per-epoch CSV text and the summary.
 pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(String, RunSummary), CommandError> {
+    let out = run_pass_with_progress(pass, data, &mut |_, _, _| {})?;
+    Ok((out.csv, out.summary))
+}
+
+/// As [`run_pass`], with the per-epoch records and a progress callback `(stage, done, total)`.
+pub fn run_pass_with_progress(
+    pass: &PassFile,
+    data: Option<&std::path::Path>,
+    progress: &mut dyn FnMut(&'static str, usize, usize),
+) -> Result<RunOutput, CommandError> {
     let names: Vec<String> = pass.layout()?.into_iter().map(|(n, _)| n).collect();
     let (times, temps): (Vec<f64>, Vec<Vec<f64>>) = match data {
         Some(dir) => {
@@ -121,7 +161,7 @@ pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(Stri
             (times, temps)
         }
         None => {
-            let rows = simulate(pass, &mut |_, _| {})?;
+            let rows = simulate(pass, &mut |k, n| progress("simulating", k, n))?;
             (
                 rows.iter().map(|r| r.t_s).collect(),
                 rows.into_iter().map(|r| r.temps_k).collect(),
@@ -151,7 +191,9 @@ pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(Stri
          error_deg,pitch_roll_error_deg,error"
     );
     let mut outcomes: Vec<(f64, Result<Estimate<f64>, EstimatorError>)> = Vec::new();
+    let total = times.len();
     for (k, (&t, row)) in times.iter().zip(&temps).enumerate() {
+        progress("estimating", k, total);
         for (m, &y) in row.iter().enumerate() {
             est.push(m, Sample::new(t, y)).map_err(|e| err(e.to_string()))?;
         }
@@ -195,6 +237,7 @@ pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(Stri
         noise_sigma_c: pass.noise.sigma_c,
     };
     let (mut warm_ev, mut cold_ev) = (0usize, 0usize);
+    let mut records = Vec::with_capacity(outcomes.len());
     for (t, o) in &outcomes {
         let tr = truth.at(*t)?;
         let [tp, ty, trr] = tr.to_degrees();
@@ -208,11 +251,29 @@ pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(Stri
         match o {
             Err(e) => {
                 s.failed_epochs += usize::from(!warming);
+                records.push(EpochRecord {
+                    t_s: *t,
+                    error_deg: None,
+                    pitch_roll_error_deg: None,
+                    in_shadow: shadow_at(*t),
+                    ambiguous: false,
+                    faulted: 0,
+                    failed: !warming,
+                });
                 let _ = writeln!(csv, "{t},,,,,,,,,,,,,,,,,,,{tp:.4},{ty:.4},{trr:.4},,,\"{e}\"");
             }
             Ok(e) => {
                 let err_deg = e.attitude.rotation_angle_to(&tr).to_degrees();
                 let pr_deg = nadir_error_deg(e, &tr);
+                records.push(EpochRecord {
+                    t_s: *t,
+                    error_deg: Some(err_deg),
+                    pitch_roll_error_deg: Some(pr_deg),
+                    in_shadow: e.in_shadow,
+                    ambiguous: e.ambiguous,
+                    faulted: e.faulted().count(),
+                    failed: false,
+                });
                 if e.in_shadow {
                     s.shadow_epochs += 1;
                     shadow.push(pr_deg);
@@ -275,16 +336,173 @@ pub fn run_pass(pass: &PassFile, data: Option<&std::path::Path>) -> Result<(Stri
     s.shadow_pitch_roll_p95_deg = percentile(&mut shadow, 95.0);
     s.mean_warm_evaluations = warm_ev as f64 / s.warm_epochs.max(1) as f64;
     s.mean_cold_evaluations = cold_ev as f64 / s.cold_epochs.max(1) as f64;
-    Ok((csv, s))
+    Ok(RunOutput {
+        csv,
+        summary: s,
+        records,
+    })
+}
+
+/// The error plot as SVG: rotation error (sunlit) and pitch/roll error (shadow) against time on a log scale,
+/// shadow arcs shaded, and a flag strip (ambiguous, faulted channels, failed estimates).
+pub fn plot_svg(title: &str, records: &[EpochRecord]) -> String {
+    let (w, h) = (1000.0, 520.0);
+    let (x0, x1, y0, y1) = (70.0, 980.0, 40.0, 400.0);
+    let t_max = records.iter().map(|r| r.t_s).fold(1.0f64, f64::max);
+    let (lo, hi) = (0.01f64, 180.0f64);
+    let xs = |t: f64| x0 + (x1 - x0) * t / t_max;
+    let ys = |e: f64| {
+        let e = e.clamp(lo, hi);
+        y1 - (y1 - y0) * (e.log10() - lo.log10()) / (hi.log10() - lo.log10())
+    };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="{x0}" y="24" font-size="15">{title}</text>"#);
+    // Shadow arcs.
+    let mut start: Option<f64> = None;
+    let close = |s: &mut String, a: f64, b: f64| {
+        let _ = writeln!(
+            s,
+            r##"<rect x="{:.1}" y="{y0}" width="{:.1}" height="{:.1}" fill="#dddddd"/>"##,
+            xs(a),
+            (xs(b) - xs(a)).max(1.0),
+            y1 - y0
+        );
+    };
+    for r in records {
+        match (r.in_shadow, start) {
+            (true, None) => start = Some(r.t_s),
+            (false, Some(a)) => {
+                close(&mut s, a, r.t_s);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(a), Some(last)) = (start, records.last()) {
+        close(&mut s, a, last.t_s);
+    }
+    // Axes and decades.
+    for d in [0.01, 0.1, 1.0, 3.0, 10.0, 100.0] {
+        let y = ys(d);
+        let dash = if d == 3.0 {
+            r##" stroke="#c00000" stroke-dasharray="4 3""##
+        } else {
+            r##" stroke="#bbbbbb""##
+        };
+        let _ = writeln!(s, r#"<line x1="{x0}" y1="{y:.1}" x2="{x1}" y2="{y:.1}"{dash}/>"#);
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{d}°</text>"#,
+            x0 - 6.0,
+            y + 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<rect x="{x0}" y="{y0}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+        x1 - x0,
+        y1 - y0
+    );
+    for k in 0..=10 {
+        let t = t_max * k as f64 / 10.0;
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{t:.0}</text>"#,
+            xs(t),
+            y1 + 16.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">time (s)</text>"#,
+        (x0 + x1) / 2.0,
+        y1 + 32.0
+    );
+    // Error points.
+    for r in records {
+        let (e, colour) = if r.in_shadow {
+            (r.pitch_roll_error_deg, "#1f77b4")
+        } else {
+            (r.error_deg, "#d62728")
+        };
+        if let Some(e) = e {
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{:.1}" cy="{:.1}" r="1.8" fill="{colour}"/>"#,
+                xs(r.t_s),
+                ys(e)
+            );
+        }
+    }
+    // Flag strip.
+    let fy = y1 + 50.0;
+    for (row, label) in ["ambiguous", "faulted channel", "failed"].iter().enumerate() {
+        let y = fy + 18.0 * row as f64;
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{label}</text>"#,
+            x0 - 6.0,
+            y + 4.0
+        );
+        for r in records {
+            let on = match row {
+                0 => r.ambiguous,
+                1 => r.faulted > 0,
+                _ => r.failed,
+            };
+            if on {
+                let _ = writeln!(
+                    s,
+                    r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#444444"/>"##,
+                    y - 6.0,
+                    y + 6.0,
+                    x = xs(r.t_s)
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        r##"<text x="{x1}" y="{:.1}" text-anchor="end"><tspan fill="#d62728">● sunlit rotation error</tspan>  <tspan fill="#1f77b4">● shadow pitch/roll error</tspan>  grey: shadow  dashed: 3°</text>"##,
+        y0 - 6.0
+    );
+    s.push_str("</svg>\n");
+    s
 }
 
 /// `thermatt run`.
 pub fn run(args: &RunArgs) -> Result<(), CommandError> {
     let pass = PassFile::load(&args.pass)?;
-    let (csv, summary) = run_pass(&pass, args.data.as_deref())?;
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} samples") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let mut stage = "";
+    let out = run_pass_with_progress(&pass, args.data.as_deref(), &mut |st, k, n| {
+        if st != stage {
+            stage = st;
+            bar.set_message(st);
+            bar.set_length(n as u64);
+        }
+        if k % 50 == 0 || k + 1 >= n {
+            bar.set_position(k as u64 + 1);
+        }
+    })?;
+    bar.finish_and_clear();
+    let (csv, summary) = (out.csv, out.summary);
     if let Some(dir) = &args.output {
         std::fs::create_dir_all(dir).map_err(|e| err(format!("{}: {e}", dir.display())))?;
         std::fs::write(dir.join("estimates.csv"), csv).map_err(|e| err(e.to_string()))?;
+        let title = format!(
+            "thermatt run {}: sunlit p95 {:.2}°, shadow pitch/roll p95 {:.2}°",
+            summary.pass, summary.sunlit_p95_deg, summary.shadow_pitch_roll_p95_deg
+        );
+        std::fs::write(dir.join("errors.svg"), plot_svg(&title, &out.records)).map_err(|e| err(e.to_string()))?;
         let j = serde_json::to_string_pretty(&summary).map_err(|e| err(e.to_string()))?;
         std::fs::write(dir.join("summary.json"), j).map_err(|e| err(e.to_string()))?;
     }
