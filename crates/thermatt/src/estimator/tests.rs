@@ -410,3 +410,15 @@ fn non_finite_time_and_bad_channel_are_errors() {
     let text = format!("{}", EstimatorError::NoSuchChannel { index: 9, count: 6 });
     assert!(text.contains('9') && text.contains('6'));
 }
+
+#[test]
+fn footprint_is_fixed_and_bounded() {
+    // No heap: the whole estimator is one value. Print the sizes for docs/PERFORMANCE.estimator.md and bound them
+    // so that a capacity change that would blow an MCU stack is noticed (64 KiB in f32).
+    let f32_size = core::mem::size_of::<Estimator<f32, Xoshiro256PlusPlus>>();
+    let f64_size = core::mem::size_of::<Estimator<f64, Xoshiro256PlusPlus>>();
+    let estimate = core::mem::size_of::<Estimate<f32>>();
+    std::println!("Estimator<f32> {f32_size} B, Estimator<f64> {f64_size} B, Estimate<f32> {estimate} B");
+    assert!(f32_size < 64 * 1024, "{f32_size}");
+    assert!(estimate < 2048, "{estimate}");
+}
