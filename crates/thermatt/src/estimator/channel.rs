@@ -54,8 +54,8 @@ pub(crate) enum Aligned<T> {
 }
 
 impl<T: RealField + Copy> Channel<T> {
-    /// A channel for the plate `spec` with body-frame normal `normal_body` (any non-zero length), sampled every
-    /// `dt_s` with thermocouple noise `sigma_t_k` and `future_steps` future readings in the inverse solver.
+    /// A channel for the plate `spec` with body-frame normal `normal_body` (any non-zero length); `beck` sets the
+    /// inverse solver (sampling interval, noise, quantum, future steps r, plausibility limits).
     pub fn new(spec: &SensorSpec, normal_body: Vector3<T>, beck: BeckConfig) -> Result<Self, EstimatorError> {
         let plate = Plate::new(
             normal_body,
@@ -185,7 +185,7 @@ impl<T: RealField + Copy> Channel<T> {
     }
 
     /// The channel's flux at `t_s` (linear between the two estimates that bracket it), or why it cannot give one.
-    /// `newest_sample_t_s` is the newest sample time over all channels (for the stale test).
+    /// `newest_sample_t_s` is the estimator's reference time (for the stale test).
     pub(crate) fn align(&mut self, t_s: f64, newest_sample_t_s: f64, cfg: &HealthConfig) -> Aligned<T> {
         let Some(last) = self.health.last_accepted_t_s else {
             return Aligned::Excluded(Exclusion::NoData);

@@ -542,12 +542,34 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         self.newest_sample_t_s.is_finite().then_some(self.newest_sample_t_s)
     }
 
+    /// The reference "now" for staleness and data age (s): the upper median of the channels' newest accepted
+    /// sample times. One channel with a corrupt future timestamp cannot make the others look stale, and as long
+    /// as more than half the channels are live, the stale ones are still found.
+    pub fn reference_t_s(&self) -> Option<f64> {
+        let mut times = [0.0f64; MAX_CHANNELS];
+        let mut n = 0usize;
+        for t in self
+            .channels
+            .iter()
+            .flatten()
+            .filter_map(|c| c.health().last_accepted_t_s)
+        {
+            if let Some(slot) = times.get_mut(n) {
+                *slot = t;
+                n += 1;
+            }
+        }
+        let used = times.get_mut(..n)?;
+        used.sort_unstable_by(f64::total_cmp);
+        used.get(n / 2).copied()
+    }
+
     /// The latest time at which every live channel has a flux estimate: the earliest of their newest estimate
     /// times. A channel is live when it has no active fault and its newest accepted sample is within
     /// [`HealthConfig::stale_after_s`] of the newest of all; if none is, the newest estimate of any channel.
     pub fn aligned_time(&self) -> Option<f64> {
         let stale = self.config.health.stale_after_s;
-        let newest = self.newest_sample_t_s;
+        let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
         let live = |c: &&Channel<T>| {
             let h = c.health();
             h.fault.is_none() && h.last_accepted_t_s.is_some_and(|t| newest - t <= stale)
@@ -585,7 +607,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let geometry = self.provider.geometry(t_s)?;
         let ctx = self.provider.context::<T>(&geometry)?;
         let health = self.config.health;
-        let newest = self.newest_sample_t_s;
+        let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
 
         let zero = T::zero();
         let mut measured = [zero; MAX_CHANNELS];

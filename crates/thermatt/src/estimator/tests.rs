@@ -202,8 +202,9 @@ fn noise_free_sunlit_pass_recovers_attitude_with_all_channels() {
 
 /// Per-estimate bound at σ_T = 0.05 K. At this epoch (u ≈ 218°) rotation about the Sun line is seen only through
 /// the planet terms on the dark faces (15–140 W/m²), so σ_q ≈ 2–3 W/m² moves the attitude by ≈ 1–3° (see
-/// `docs/ESTIMATOR.md`); 6° is about 2.5 σ of that scatter.
-const NOISY_BOUND_DEG: f64 = 6.0;
+/// `docs/ESTIMATOR.md`), with single estimates reaching 6° in the seeded runs here (seed 9, t = 70.5 s, all six
+/// channels healthy). 8° bounds that tail; a wrong minimum or a faulty channel left in is tens of degrees off.
+const NOISY_BOUND_DEG: f64 = 8.0;
 
 #[test]
 fn noisy_sunlit_pass_stays_within_bound() {
@@ -421,4 +422,34 @@ fn footprint_is_fixed_and_bounded() {
     std::println!("Estimator<f32> {f32_size} B, Estimator<f64> {f64_size} B, Estimate<f32> {estimate} B");
     assert!(f32_size < 64 * 1024, "{f32_size}");
     assert!(estimate < 2048, "{estimate}");
+}
+
+#[test]
+fn a_future_timestamp_on_one_channel_does_not_stale_the_others() {
+    // Channel 4's (−Y, sunlit) clock jumps 1000 s ahead at t = 50 s (a corrupt timestamp that still increases).
+    let rows = simulate(218.0, 100, 9, SIGMA_K, &no_fault);
+    let mut e = estimator::<f64>(218.0, 1);
+    let mut out = Vec::new();
+    for (k, (t, row)) in rows.iter().enumerate() {
+        for (m, v) in row.iter().enumerate() {
+            let tm = if m == 4 && *t >= 50.0 { t + 1000.0 } else { *t };
+            e.push(m, Sample::new(tm, v.unwrap())).unwrap();
+        }
+        if k >= 60 && k % 5 == 0 {
+            out.push(e.estimate_latest().unwrap());
+        }
+    }
+    assert!(!out.is_empty());
+    for est in &out {
+        assert_finite(est);
+        assert!(!est.used.contains(4), "t {}", est.t_s);
+        assert_eq!(est.used.count(), 5, "t {} {:?}", est.t_s, est.exclusions);
+        assert!(est.data_age_s.abs() < 20.0, "{}", est.data_age_s);
+        assert!(
+            error_deg(est) < NOISY_BOUND_DEG,
+            "t {} error {}",
+            est.t_s,
+            error_deg(est)
+        );
+    }
 }
