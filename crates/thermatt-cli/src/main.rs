@@ -40,6 +40,10 @@ enum Command {
     PlotCost(commands::plot_cost::PlotCostArgs),
     /// Angles and J against the iteration number of single descents from given or random starts.
     PlotConvergence(commands::plot_convergence::PlotConvergenceArgs),
+    /// Thermocouple traces, true attitude and true fluxes of a whole simulated pass.
+    SimulatePass(commands::simulate_pass::SimulatePassArgs),
+    /// The end-to-end estimator over a pass: temperatures → fluxes → attitude, with errors against the truth.
+    Run(commands::run::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +61,8 @@ fn main() -> ExitCode {
         Command::Montecarlo(a) => commands::montecarlo::run(a),
         Command::PlotCost(a) => commands::plot_cost::run(a),
         Command::PlotConvergence(a) => commands::plot_convergence::run(a),
+        Command::SimulatePass(a) => commands::simulate_pass::run(a),
+        Command::Run(a) => commands::run::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

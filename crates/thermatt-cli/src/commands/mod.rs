@@ -9,6 +9,8 @@ pub mod plot_convergence;
 pub mod plot_cost;
 pub mod replay;
 pub mod restart_study;
+pub mod run;
+pub mod simulate_pass;
 pub mod simulate_sensor;
 pub mod solve;
 pub mod study;
