@@ -31,8 +31,9 @@
 // Alignment (bytes) the caller's context storage must have.
 #define THERMATT_CONTEXT_ALIGN 16
 
-// Marks an initialised context.
-#define MAGIC 1953000820
+// Bytes of caller storage a temperature pipeline needs (at least `size_of` of the pipeline on every supported
+// target: 16 channels with their inverse solvers and flux histories).
+#define THERMATT_PIPELINE_SIZE 40960
 
 // The most sensors a context holds.
 #define THERMATT_MAX_SENSORS 16
@@ -80,6 +81,11 @@ typedef enum thermatt_status {
   THERMATT_STATUS_UNKNOWN_VALUE = 16,
   // The epoch geometry is undefined (the orbit is inside the planet's reflecting radius).
   THERMATT_STATUS_BAD_GEOMETRY = 17,
+  // Too few healthy channels, or their normals do not span three dimensions; the result's exclusion codes say
+  // why channels were left out.
+  THERMATT_STATUS_NOT_ENOUGH_SENSORS = 18,
+  // No channel has produced a flux estimate yet (the inverse solvers are warming up).
+  THERMATT_STATUS_NOT_READY = 19,
 } thermatt_status;
 
 // Why the best descent stopped.
@@ -102,8 +108,49 @@ typedef enum thermatt_preset {
   THERMATT_PRESET_CUBESAT6 = 0,
 } thermatt_preset;
 
+// Why a channel of the temperature pipeline was left out of an estimate (`thermatt_result.exclusions`).
+typedef enum thermatt_exclusion {
+  // Used.
+  THERMATT_EXCLUSION_USED = 0,
+  // No sample accepted yet.
+  THERMATT_EXCLUSION_NO_DATA = 1,
+  // The inverse solver is still warming up.
+  THERMATT_EXCLUSION_WARMUP = 2,
+  // The estimate time is ahead of the channel's data.
+  THERMATT_EXCLUSION_NOT_YET_ESTIMATED = 3,
+  // The estimate time is older than the kept history.
+  THERMATT_EXCLUSION_TOO_OLD = 4,
+  // NaN or infinite reading or timestamp (an open thermocouple).
+  THERMATT_EXCLUSION_NON_FINITE = 5,
+  // A reading outside the plausible range (an open thermocouple reading full scale).
+  THERMATT_EXCLUSION_OUT_OF_RANGE = 6,
+  // A physically impossible jump (a spike).
+  THERMATT_EXCLUSION_IMPOSSIBLE_STEP = 7,
+  // Timestamps repeated or went backwards.
+  THERMATT_EXCLUSION_BAD_TIMESTAMP = 8,
+  // The channel's data is stale.
+  THERMATT_EXCLUSION_STALE = 9,
+  // The reading is stuck.
+  THERMATT_EXCLUSION_STUCK = 10,
+  // The inverse solver's flux was implausible.
+  THERMATT_EXCLUSION_FLUX_IMPLAUSIBLE = 11,
+  // The channel's residual was an outlier against the others.
+  THERMATT_EXCLUSION_OUTLIER = 12,
+} thermatt_exclusion;
+
+// Plate presets of the temperature pipeline.
+typedef enum thermatt_plate {
+  // ДРТП-1: copper 30×30×0.3 mm, ЭКОМ-2 (A_S 0.96, ε 0.92), thermocouple on the plate.
+  THERMATT_PLATE_DRTP1 = 0,
+  // ДРТП-2: OTM-931 30×30×3 mm, ЭКОМ-2, thermocouples on both faces (the back one is used here).
+  THERMATT_PLATE_DRTP2 = 1,
+} thermatt_plate;
+
 // An initialised context, living in caller storage. Opaque to C.
 typedef struct thermatt_context thermatt_context;
+
+// A temperature pipeline, living in caller storage. Opaque to C.
+typedef struct thermatt_pipeline thermatt_pipeline;
 
 // Keplerian elements in the dissertation's form (§1.3), in the planet's mean equator and equinox of date.
 typedef struct thermatt_kepler {
@@ -180,15 +227,52 @@ typedef struct thermatt_result {
   bool in_shadow;
   // Why the best descent stopped.
   enum thermatt_stop_reason stop_reason;
-  // Total descent iterations over all starts.
+  // Flux solve: total descent iterations over all starts. Temperature pipeline: model evaluations (fluxes and
+  // Jacobian of all channels) used by the estimate.
   uint32_t iterations;
-  // Descents run.
+  // Descents run (the warm start counts as one).
   uint32_t restarts;
   // Number of valid entries in `candidates`.
   uint32_t candidate_count;
   // The distinct minima, best first.
   struct thermatt_candidate candidates[THERMATT_MAX_CANDIDATES];
+  // Temperature pipeline only: why each channel was left out (`thermatt_exclusion`, 0 = used); all 0 for a
+  // solve from fluxes.
+  uint8_t exclusions[THERMATT_MAX_SENSORS];
+  // Temperature pipeline only: the time the estimate describes (s, the caller's clock); 0 for a flux solve.
+  double t_s;
+  // Temperature pipeline only: newest sample time minus `t_s` (s), the inverse solvers' lag; 0 for a flux
+  // solve.
+  double data_age_s;
+  // Temperature pipeline only: `true` when the estimate was warm-started from the previous one.
+  bool warm_start;
 } thermatt_result;
+
+// A plate sensor of the temperature pipeline: a preset plate and its outward normal in the body frame.
+typedef struct thermatt_channel {
+  // The plate (`thermatt_plate`, as its number): 0 = ДРТП-1 (copper 0.3 mm, one thermocouple), 1 = ДРТП-2
+  // (OTM-931 ceramic 3 mm; the back thermocouple is used).
+  uint32_t plate;
+  // Outward normal in the body frame; any non-zero length.
+  double normal_body[3];
+} thermatt_channel;
+
+// Settings of the temperature pipeline.
+typedef struct thermatt_pipeline_config {
+  // Nominal sampling interval of the thermocouples (s), > 0.
+  double sample_interval_s;
+  // Thermocouple noise σ_T after the front end (°C = K, one standard deviation), > 0; sets the inverse
+  // solver's regularisation.
+  double thermocouple_noise_c;
+  // Future steps r of the inverse solver (1..=64): more is smoother and later (lag ≈ (r − ½) Δt).
+  uint32_t future_steps;
+  // Random restarts added to a warm start (default 4).
+  uint32_t warm_restarts;
+  // Random restarts of a cold solve (default 200).
+  uint32_t cold_restarts;
+  // Seed of the restart generator; the same inputs and seed give bit-identical estimates.
+  uint64_t seed;
+} thermatt_pipeline_config;
 
 #ifdef __cplusplus
 extern "C" {
@@ -296,6 +380,58 @@ enum thermatt_status thermatt_solve(struct thermatt_context *ctx,
 // `ctx` from `thermatt_context_init`; `out` valid for a write.
 enum thermatt_status thermatt_get_result(struct thermatt_context *ctx,
                                          struct thermatt_result *out);
+
+// Initialises a temperature pipeline (timestamped thermocouple readings → fluxes → attitude) in caller storage
+// and writes its handle to `*out_pipeline`.
+//
+// The orbit, the position and the Sun are taken from `ctx` (set them there first); the position and the Sun
+// given there are those at the pipeline's time 0, and the pipeline propagates both with the caller's time.
+// `storage` must hold `storage_size ≥ THERMATT_PIPELINE_SIZE` bytes aligned to `THERMATT_CONTEXT_ALIGN`.
+// Errors: NULL, storage, `WRONG_ORDER` (no orbit/position/Sun in `ctx`), `WRONG_SENSOR_COUNT` (not 3..=16
+// channels), `UNKNOWN_VALUE` (plate), `NON_FINITE`, `OUT_OF_RANGE` (interval, noise or r ≤ 0, r > 64).
+//
+// # Safety
+// `storage` valid for writes of `storage_size` bytes; `ctx` from `thermatt_context_init`; `channels` valid for
+// reads of `count` elements; `config` and `out_pipeline` valid.
+enum thermatt_status thermatt_pipeline_init(void *storage,
+                                            size_t storage_size,
+                                            struct thermatt_context *ctx,
+                                            const struct thermatt_channel *channels,
+                                            size_t count,
+                                            const struct thermatt_pipeline_config *config,
+                                            struct thermatt_pipeline **out_pipeline);
+
+// The default pipeline settings for a sampling interval (s) and thermocouple noise (°C): r = 10 future steps, 4
+// warm and 200 cold restarts, seed 1.
+struct thermatt_pipeline_config thermatt_pipeline_config_default(double sample_interval_s,
+                                                                 double thermocouple_noise_c);
+
+// Pushes one reading per channel (°C, channel order) taken at `t_s` (s, the caller's monotonic clock, from the
+// pipeline's time 0). Faulty readings are not errors: the channel's health excludes them, and the estimate's
+// `exclusions` say why. Errors: NULL, `NON_FINITE` time, `WRONG_SENSOR_COUNT`.
+//
+// # Safety
+// `pipeline` from `thermatt_pipeline_init`; `temperatures_c` valid for reads of `count` doubles.
+enum thermatt_status thermatt_push_temperatures(struct thermatt_pipeline *pipeline,
+                                                double t_s,
+                                                const double *temperatures_c,
+                                                size_t count);
+
+// Estimates the attitude at `t_s` (s), aligning each channel's flux estimate to it; pass NaN for the newest time
+// every channel can serve (the inverse solvers' lag behind the newest sample). Warm-started from the previous
+// estimate. Errors: `NOT_READY` (no flux estimate yet), `NOT_ENOUGH_SENSORS`, `SOLVER_FAILED`.
+//
+// # Safety
+// `pipeline` from `thermatt_pipeline_init`.
+enum thermatt_status thermatt_estimate(struct thermatt_pipeline *pipeline,
+                                       double t_s);
+
+// Copies the pipeline's last estimate to `*out`. Errors: `NO_RESULT` before a successful `thermatt_estimate`.
+//
+// # Safety
+// `pipeline` from `thermatt_pipeline_init`; `out` valid for a write.
+enum thermatt_status thermatt_pipeline_get_result(struct thermatt_pipeline *pipeline,
+                                                  struct thermatt_result *out);
 
 #ifdef __cplusplus
 }  // extern "C"

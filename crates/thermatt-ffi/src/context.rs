@@ -28,7 +28,7 @@ pub type Real = f32;
 pub type Real = f64;
 
 /// Marks an initialised context.
-pub const MAGIC: u32 = 0x7468_6d74; // "thmt"
+pub(crate) const MAGIC: u32 = 0x7468_6d74; // "thmt"
 
 // No heap: the larger variant is stored inline on purpose (the context lives in caller storage).
 #[allow(clippy::large_enum_variant)]
@@ -333,23 +333,67 @@ impl Context {
             planet_negligible: sol.observability.planet_negligible,
             ambiguous: sol.ambiguous,
             in_shadow: geometry.in_shadow,
-            stop_reason: match sol.best_descent.stop {
-                StopReason::GradientSmall => thermatt_stop_reason::GradientSmall,
-                StopReason::AnglesStuck => thermatt_stop_reason::AnglesStuck,
-                StopReason::MaxIterations => thermatt_stop_reason::MaxIterations,
-                StopReason::Singular => thermatt_stop_reason::Singular,
-                StopReason::Abandoned => thermatt_stop_reason::Abandoned,
-            },
+            stop_reason: stop_reason(sol.best_descent.stop),
             iterations: u32::try_from(sol.iterations).unwrap_or(u32::MAX),
             restarts: u32::try_from(sol.restarts).unwrap_or(u32::MAX),
             candidate_count: count,
             candidates,
+            exclusions: [0; THERMATT_MAX_SENSORS],
+            t_s: 0.0,
+            data_age_s: 0.0,
+            warm_start: false,
         };
         if !result_is_finite(&result) {
             return Err(S::SolverFailed);
         }
         self.result = Some(result);
         Ok(())
+    }
+
+    /// The epoch provider for the temperature pipeline: the orbit with the current position as estimator time 0,
+    /// and the Sun model at that time.
+    pub fn provider(&self) -> Result<thermatt::estimator::EpochProvider, S> {
+        use thermatt::estimator::{EpochProvider, OrbitSource, SunSource};
+        let orbit = match (&self.orbit, self.position, self.utc) {
+            (Some(Orbit::Kepler(k)), Some(Position::ArgLatitude(u)), _) => OrbitSource::Kepler {
+                orbit: *k,
+                time_since_node_at_zero_s: k.time_since_node_at_arg_latitude(u).map_err(orbit_status)?,
+            },
+            (Some(Orbit::Kepler(k)), Some(Position::TimeSinceNode(t)), _) => OrbitSource::Kepler {
+                orbit: *k,
+                time_since_node_at_zero_s: t,
+            },
+            (Some(Orbit::Tle(t)), _, Some(epoch)) => OrbitSource::Tle {
+                orbit: t.clone(),
+                epoch_at_zero: epoch,
+            },
+            _ => return Err(S::WrongOrder),
+        };
+        let (sun, flux_distance) = match (self.sun, self.utc) {
+            (
+                Some(SunModel::Equinox {
+                    days_since_vernal_equinox,
+                }),
+                _,
+            ) => (
+                SunSource::Equinox {
+                    days_since_vernal_equinox_at_zero: days_since_vernal_equinox,
+                },
+                FluxDistance::Mean,
+            ),
+            (Some(SunModel::Dated { .. }), Some(epoch)) => {
+                (SunSource::Dated { epoch_at_zero: epoch }, FluxDistance::Instantaneous)
+            }
+            _ => return Err(S::WrongOrder),
+        };
+        Ok(EpochProvider {
+            planet: Planet::Earth,
+            orbit,
+            sun,
+            solar_constant_w_m2: SOLAR_CONSTANT_DISSERTATION_W_M2,
+            flux_distance,
+            albedo_model: AlbedoModel::Dissertation,
+        })
     }
 
     /// The last result.
@@ -361,6 +405,17 @@ impl Context {
 impl Default for Context {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// The C code of a descent's stop reason.
+pub fn stop_reason(stop: StopReason) -> thermatt_stop_reason {
+    match stop {
+        StopReason::GradientSmall => thermatt_stop_reason::GradientSmall,
+        StopReason::AnglesStuck => thermatt_stop_reason::AnglesStuck,
+        StopReason::MaxIterations => thermatt_stop_reason::MaxIterations,
+        StopReason::Singular => thermatt_stop_reason::Singular,
+        StopReason::Abandoned => thermatt_stop_reason::Abandoned,
     }
 }
 

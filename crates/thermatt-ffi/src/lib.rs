@@ -27,6 +27,7 @@
 )]
 
 pub mod context;
+pub mod pipeline;
 pub mod status;
 pub mod types;
 
@@ -42,7 +43,13 @@ pub const THERMATT_CONTEXT_SIZE: usize = 4096;
 /// Alignment (bytes) the caller's context storage must have.
 pub const THERMATT_CONTEXT_ALIGN: usize = 16;
 
+/// Bytes of caller storage a temperature pipeline needs (at least `size_of` of the pipeline on every supported
+/// target: 16 channels with their inverse solvers and flux histories).
+pub const THERMATT_PIPELINE_SIZE: usize = 40960;
+
 const _: () = assert!(core::mem::size_of::<Context>() <= THERMATT_CONTEXT_SIZE);
+const _: () = assert!(core::mem::size_of::<pipeline::Pipeline>() <= THERMATT_PIPELINE_SIZE);
+const _: () = assert!(core::mem::align_of::<pipeline::Pipeline>() <= THERMATT_CONTEXT_ALIGN);
 const _: () = assert!(core::mem::align_of::<Context>() <= THERMATT_CONTEXT_ALIGN);
 
 /// An initialised context, living in caller storage. Opaque to C.
@@ -92,7 +99,7 @@ fn status(r: Result<(), thermatt_status>) -> thermatt_status {
 #[no_mangle]
 pub extern "C" fn thermatt_status_str(code: u32) -> *const c_char {
     use thermatt_status as S;
-    const ALL: [S; 18] = [
+    const ALL: [S; 20] = [
         S::Ok,
         S::NullPointer,
         S::StorageTooSmall,
@@ -111,6 +118,8 @@ pub extern "C" fn thermatt_status_str(code: u32) -> *const c_char {
         S::SolverFailed,
         S::UnknownValue,
         S::BadGeometry,
+        S::NotEnoughSensors,
+        S::NotReady,
     ];
     match ALL.iter().find(|s| **s as u32 == code) {
         Some(s) => s.description().as_ptr(),
@@ -381,6 +390,173 @@ pub unsafe extern "C" fn thermatt_get_result(ctx: *mut thermatt_context, out: *m
         return thermatt_status::NullPointer;
     }
     match c.result() {
+        Some(r) => {
+            // SAFETY: non-NULL; the caller guarantees it is writable.
+            unsafe { out.write(*r) };
+            thermatt_status::Ok
+        }
+        None => thermatt_status::NoResult,
+    }
+}
+
+/// A temperature pipeline, living in caller storage. Opaque to C.
+#[allow(non_camel_case_types)]
+pub struct thermatt_pipeline {
+    _private: [u8; 0],
+}
+
+/// # Safety
+/// `p` must be NULL or a pointer returned by `thermatt_pipeline_init` whose storage is still alive.
+unsafe fn pipeline_mut<'a>(p: *mut thermatt_pipeline) -> Result<&'a mut pipeline::Pipeline, thermatt_status> {
+    if p.is_null() {
+        return Err(thermatt_status::NullPointer);
+    }
+    if (p as usize) % core::mem::align_of::<pipeline::Pipeline>() != 0 {
+        return Err(thermatt_status::NotInitialised);
+    }
+    // SAFETY: non-NULL and aligned; the caller guarantees it came from `thermatt_pipeline_init`, which wrote a
+    // `Pipeline` there. The magic number rejects storage that was never initialised.
+    let pl = unsafe { &mut *p.cast::<pipeline::Pipeline>() };
+    if pl.is_initialised() {
+        Ok(pl)
+    } else {
+        Err(thermatt_status::NotInitialised)
+    }
+}
+
+/// Initialises a temperature pipeline (timestamped thermocouple readings → fluxes → attitude) in caller storage
+/// and writes its handle to `*out_pipeline`.
+///
+/// The orbit, the position and the Sun are taken from `ctx` (set them there first); the position and the Sun
+/// given there are those at the pipeline's time 0, and the pipeline propagates both with the caller's time.
+/// `storage` must hold `storage_size ≥ THERMATT_PIPELINE_SIZE` bytes aligned to `THERMATT_CONTEXT_ALIGN`.
+/// Errors: NULL, storage, `WRONG_ORDER` (no orbit/position/Sun in `ctx`), `WRONG_SENSOR_COUNT` (not 3..=16
+/// channels), `UNKNOWN_VALUE` (plate), `NON_FINITE`, `OUT_OF_RANGE` (interval, noise or r ≤ 0, r > 64).
+///
+/// # Safety
+/// `storage` valid for writes of `storage_size` bytes; `ctx` from `thermatt_context_init`; `channels` valid for
+/// reads of `count` elements; `config` and `out_pipeline` valid.
+#[no_mangle]
+pub unsafe extern "C" fn thermatt_pipeline_init(
+    storage: *mut c_void,
+    storage_size: usize,
+    ctx: *mut thermatt_context,
+    channels: *const thermatt_channel,
+    count: usize,
+    config: *const thermatt_pipeline_config,
+    out_pipeline: *mut *mut thermatt_pipeline,
+) -> thermatt_status {
+    if storage.is_null() || channels.is_null() || config.is_null() || out_pipeline.is_null() {
+        return thermatt_status::NullPointer;
+    }
+    if storage_size < THERMATT_PIPELINE_SIZE {
+        return thermatt_status::StorageTooSmall;
+    }
+    if (storage as usize) % THERMATT_CONTEXT_ALIGN != 0 {
+        return thermatt_status::StorageMisaligned;
+    }
+    // SAFETY: forwarded caller guarantees.
+    let c = match unsafe { context_mut(ctx) } {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    if count > THERMATT_MAX_SENSORS {
+        return thermatt_status::WrongSensorCount;
+    }
+    // SAFETY: non-NULL, count bounded; the caller guarantees `count` readable elements and a valid config.
+    let (chans, cfg) = unsafe { (core::slice::from_raw_parts(channels, count), config.read()) };
+    let pl = match pipeline::Pipeline::new(c, chans, &cfg) {
+        Ok(pl) => pl,
+        Err(e) => return e,
+    };
+    let dst = storage.cast::<pipeline::Pipeline>();
+    // SAFETY: non-NULL, aligned (align ≤ THERMATT_CONTEXT_ALIGN, checked at compile time), large enough (size ≤
+    // THERMATT_PIPELINE_SIZE ≤ storage_size); the caller owns it.
+    unsafe { dst.write(pl) };
+    // SAFETY: non-NULL; the caller guarantees it is writable.
+    unsafe { out_pipeline.write(dst.cast::<thermatt_pipeline>()) };
+    thermatt_status::Ok
+}
+
+/// The default pipeline settings for a sampling interval (s) and thermocouple noise (°C): r = 10 future steps, 4
+/// warm and 200 cold restarts, seed 1.
+#[no_mangle]
+pub extern "C" fn thermatt_pipeline_config_default(
+    sample_interval_s: f64,
+    thermocouple_noise_c: f64,
+) -> thermatt_pipeline_config {
+    thermatt_pipeline_config {
+        sample_interval_s,
+        thermocouple_noise_c,
+        future_steps: 10,
+        warm_restarts: 4,
+        cold_restarts: 200,
+        seed: 1,
+    }
+}
+
+/// Pushes one reading per channel (°C, channel order) taken at `t_s` (s, the caller's monotonic clock, from the
+/// pipeline's time 0). Faulty readings are not errors: the channel's health excludes them, and the estimate's
+/// `exclusions` say why. Errors: NULL, `NON_FINITE` time, `WRONG_SENSOR_COUNT`.
+///
+/// # Safety
+/// `pipeline` from `thermatt_pipeline_init`; `temperatures_c` valid for reads of `count` doubles.
+#[no_mangle]
+pub unsafe extern "C" fn thermatt_push_temperatures(
+    pipeline: *mut thermatt_pipeline,
+    t_s: f64,
+    temperatures_c: *const f64,
+    count: usize,
+) -> thermatt_status {
+    // SAFETY: forwarded caller guarantees.
+    let pl = match unsafe { pipeline_mut(pipeline) } {
+        Ok(p) => p,
+        Err(e) => return e,
+    };
+    if temperatures_c.is_null() {
+        return thermatt_status::NullPointer;
+    }
+    if count > THERMATT_MAX_SENSORS {
+        return thermatt_status::WrongSensorCount;
+    }
+    // SAFETY: non-NULL, bounded; the caller guarantees `count` readable doubles.
+    let temps = unsafe { core::slice::from_raw_parts(temperatures_c, count) };
+    status(pl.push(t_s, temps))
+}
+
+/// Estimates the attitude at `t_s` (s), aligning each channel's flux estimate to it; pass NaN for the newest time
+/// every channel can serve (the inverse solvers' lag behind the newest sample). Warm-started from the previous
+/// estimate. Errors: `NOT_READY` (no flux estimate yet), `NOT_ENOUGH_SENSORS`, `SOLVER_FAILED`.
+///
+/// # Safety
+/// `pipeline` from `thermatt_pipeline_init`.
+#[no_mangle]
+pub unsafe extern "C" fn thermatt_estimate(pipeline: *mut thermatt_pipeline, t_s: f64) -> thermatt_status {
+    // SAFETY: forwarded caller guarantees.
+    match unsafe { pipeline_mut(pipeline) } {
+        Ok(pl) => status(pl.estimate(t_s)),
+        Err(e) => e,
+    }
+}
+
+/// Copies the pipeline's last estimate to `*out`. Errors: `NO_RESULT` before a successful `thermatt_estimate`.
+///
+/// # Safety
+/// `pipeline` from `thermatt_pipeline_init`; `out` valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn thermatt_pipeline_get_result(
+    pipeline: *mut thermatt_pipeline,
+    out: *mut thermatt_result,
+) -> thermatt_status {
+    // SAFETY: forwarded caller guarantees.
+    let pl = match unsafe { pipeline_mut(pipeline) } {
+        Ok(p) => p,
+        Err(e) => return e,
+    };
+    if out.is_null() {
+        return thermatt_status::NullPointer;
+    }
+    match pl.result() {
         Some(r) => {
             // SAFETY: non-NULL; the caller guarantees it is writable.
             unsafe { out.write(*r) };

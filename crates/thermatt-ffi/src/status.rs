@@ -43,6 +43,11 @@ pub enum thermatt_status {
     UnknownValue = 16,
     /// The epoch geometry is undefined (the orbit is inside the planet's reflecting radius).
     BadGeometry = 17,
+    /// Too few healthy channels, or their normals do not span three dimensions; the result's exclusion codes say
+    /// why channels were left out.
+    NotEnoughSensors = 18,
+    /// No channel has produced a flux estimate yet (the inverse solvers are warming up).
+    NotReady = 19,
 }
 
 impl thermatt_status {
@@ -67,6 +72,8 @@ impl thermatt_status {
             thermatt_status::SolverFailed => c"the solver failed: the model was not finite",
             thermatt_status::UnknownValue => c"an enum argument has an unknown value",
             thermatt_status::BadGeometry => c"the epoch geometry is undefined (orbit inside the planet)",
+            thermatt_status::NotEnoughSensors => c"too few healthy channels, or their normals do not span 3-D",
+            thermatt_status::NotReady => c"no channel has a flux estimate yet (inverse solvers warming up)",
         }
     }
 }

@@ -62,7 +62,7 @@ fn case_2_1_from_fluxes() {
 #[test]
 fn status_strings_are_distinct_and_never_null() {
     let mut seen = std::collections::BTreeSet::new();
-    for code in 0..18u32 {
+    for code in 0..20u32 {
         let p = thermatt_status_str(code);
         assert!(!p.is_null());
         // SAFETY: static NUL-terminated strings.

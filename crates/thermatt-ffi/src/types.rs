@@ -123,12 +123,99 @@ pub struct thermatt_result {
     pub in_shadow: bool,
     /// Why the best descent stopped.
     pub stop_reason: thermatt_stop_reason,
-    /// Total descent iterations over all starts.
+    /// Flux solve: total descent iterations over all starts. Temperature pipeline: model evaluations (fluxes and
+    /// Jacobian of all channels) used by the estimate.
     pub iterations: u32,
-    /// Descents run.
+    /// Descents run (the warm start counts as one).
     pub restarts: u32,
     /// Number of valid entries in `candidates`.
     pub candidate_count: u32,
     /// The distinct minima, best first.
     pub candidates: [thermatt_candidate; THERMATT_MAX_CANDIDATES],
+    /// Temperature pipeline only: why each channel was left out (`thermatt_exclusion`, 0 = used); all 0 for a
+    /// solve from fluxes.
+    pub exclusions: [u8; THERMATT_MAX_SENSORS],
+    /// Temperature pipeline only: the time the estimate describes (s, the caller's clock); 0 for a flux solve.
+    pub t_s: f64,
+    /// Temperature pipeline only: newest sample time minus `t_s` (s), the inverse solvers' lag; 0 for a flux
+    /// solve.
+    pub data_age_s: f64,
+    /// Temperature pipeline only: `true` when the estimate was warm-started from the previous one.
+    pub warm_start: bool,
+}
+
+/// Why a channel of the temperature pipeline was left out of an estimate (`thermatt_result.exclusions`).
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_exclusion {
+    /// Used.
+    Used = 0,
+    /// No sample accepted yet.
+    NoData = 1,
+    /// The inverse solver is still warming up.
+    Warmup = 2,
+    /// The estimate time is ahead of the channel's data.
+    NotYetEstimated = 3,
+    /// The estimate time is older than the kept history.
+    TooOld = 4,
+    /// NaN or infinite reading or timestamp (an open thermocouple).
+    NonFinite = 5,
+    /// A reading outside the plausible range (an open thermocouple reading full scale).
+    OutOfRange = 6,
+    /// A physically impossible jump (a spike).
+    ImpossibleStep = 7,
+    /// Timestamps repeated or went backwards.
+    BadTimestamp = 8,
+    /// The channel's data is stale.
+    Stale = 9,
+    /// The reading is stuck.
+    Stuck = 10,
+    /// The inverse solver's flux was implausible.
+    FluxImplausible = 11,
+    /// The channel's residual was an outlier against the others.
+    Outlier = 12,
+}
+
+/// A plate sensor of the temperature pipeline: a preset plate and its outward normal in the body frame.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_channel {
+    /// The plate (`thermatt_plate`, as its number): 0 = ДРТП-1 (copper 0.3 mm, one thermocouple), 1 = ДРТП-2
+    /// (OTM-931 ceramic 3 mm; the back thermocouple is used).
+    pub plate: u32,
+    /// Outward normal in the body frame; any non-zero length.
+    pub normal_body: [f64; 3],
+}
+
+/// Plate presets of the temperature pipeline.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_plate {
+    /// ДРТП-1: copper 30×30×0.3 mm, ЭКОМ-2 (A_S 0.96, ε 0.92), thermocouple on the plate.
+    Drtp1 = 0,
+    /// ДРТП-2: OTM-931 30×30×3 mm, ЭКОМ-2, thermocouples on both faces (the back one is used here).
+    Drtp2 = 1,
+}
+
+/// Settings of the temperature pipeline.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_pipeline_config {
+    /// Nominal sampling interval of the thermocouples (s), > 0.
+    pub sample_interval_s: f64,
+    /// Thermocouple noise σ_T after the front end (°C = K, one standard deviation), > 0; sets the inverse
+    /// solver's regularisation.
+    pub thermocouple_noise_c: f64,
+    /// Future steps r of the inverse solver (1..=64): more is smoother and later (lag ≈ (r − ½) Δt).
+    pub future_steps: u32,
+    /// Random restarts added to a warm start (default 4).
+    pub warm_restarts: u32,
+    /// Random restarts of a cold solve (default 200).
+    pub cold_restarts: u32,
+    /// Seed of the restart generator; the same inputs and seed give bit-identical estimates.
+    pub seed: u64,
 }

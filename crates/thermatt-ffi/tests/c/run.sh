@@ -25,14 +25,20 @@ libs=$(cargo rustc -q -p thermatt-ffi --release --locked --lib --crate-type stat
 lib="$target/release/libthermatt_ffi.a"
 cflags=(-std=c99 -Wall -Wextra -Werror -pedantic -I "$crate/include")
 
-echo "-- C tests with ASan and UBSan (link: $libs)"
-gcc "${cflags[@]}" -g -fsanitize=address,undefined -fno-omit-frame-pointer "$here/test_thermatt.c" "$lib" $libs -lm \
-    -o "$out/test_sanitized"
-"$out/test_sanitized"
+echo "-- the case-2 pass for the temperature-pipeline test (thermatt simulate-pass)"
+cargo run -q --release --locked -p thermatt-cli -- simulate-pass fixtures/passes/case2-orbit.toml --output "$out/pass" \
+    >/dev/null
 
-echo "-- C tests under valgrind"
-gcc "${cflags[@]}" -g -O1 "$here/test_thermatt.c" "$lib" $libs -lm -o "$out/test_plain"
-valgrind --quiet --error-exitcode=3 --leak-check=full --errors-for-leak-kinds=all "$out/test_plain" >/dev/null
+for t in test_thermatt test_pipeline; do
+    echo "-- $t with ASan and UBSan (link: $libs)"
+    gcc "${cflags[@]}" -g -fsanitize=address,undefined -fno-omit-frame-pointer "$here/$t.c" "$lib" $libs -lm \
+        -o "$out/${t}_sanitized"
+    "$out/${t}_sanitized" "$out/pass"
+    echo "-- $t under valgrind"
+    gcc "${cflags[@]}" -g -O1 "$here/$t.c" "$lib" $libs -lm -o "$out/${t}_plain"
+    valgrind --quiet --error-exitcode=3 --leak-check=full --errors-for-leak-kinds=all "$out/${t}_plain" "$out/pass" \
+        >/dev/null
+done
 
 echo "-- thumbv7em archive: exported symbols and a Cortex-M4F link"
 cargo build -q -p thermatt-ffi --release --locked --target thumbv7em-none-eabihf --no-default-features \

@@ -174,7 +174,7 @@ static void status_paths(void) {
     CHECK_STATUS(thermatt_solve(ctx, NULL), THERMATT_STATUS_SENSORS_DO_NOT_SPAN);
 
     /* every status has a distinct static description */
-    for (i = 0; i <= (unsigned)THERMATT_STATUS_BAD_GEOMETRY; ++i) {
+    for (i = 0; i <= (unsigned)THERMATT_STATUS_NOT_READY; ++i) {
         const char *s = thermatt_status_str(i);
         CHECK(s != NULL && strlen(s) > 0);
         if (i > 0) CHECK(strcmp(s, thermatt_status_str(i - 1)) != 0);
@@ -182,7 +182,9 @@ static void status_paths(void) {
     CHECK(strcmp(thermatt_status_str(9999u), "unknown status code") == 0);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+    (void)argc;
+    (void)argv;
     thermatt_kepler case1 = {500.0, 500.0, 30.0, 20.0, 0.0};
     thermatt_kepler case2 = {400.0, 600.0, 40.0, 50.0, 60.0};
     const double q11[6] = {480.04530407637316, 959.0643664905607, 202.97440373430646,
