@@ -27,5 +27,13 @@ echo "QEMU exited 0; $(grep -c '^ihcp ' "$LOG") flux estimates, $(grep -c '^solv
 step "QEMU output against the host f32 run and the fixture truth"
 THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked \
     --test demo -- --nocapture qemu_output_matches_the_host_run
+step "the real pipeline under QEMU: emulated MAX31856 x6 -> driver -> acquisition -> Estimator<f32>"
+EST_ELF="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/thermatt-qemu-estimator"
+EST_LOG="$CARGO_TARGET_DIR/qemu-estimator-run.log"
+timeout 900 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
+    -semihosting-config enable=on,target=native -kernel "$EST_ELF" > "$EST_LOG"
+echo "QEMU exited 0; $(grep -c '^estimate ' "$EST_LOG") attitude estimates"
+THERMATT_QEMU_ESTIMATOR_LOG="$EST_LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" \
+    --locked --test estimator -- --nocapture
 step "resource budget"
-python3 check-budget.py --elf "$ELF" --log "$LOG"
+python3 check-budget.py --elf "$ELF" --log "$LOG" --estimator-elf "$EST_ELF" --estimator-log "$EST_LOG"

@@ -1,5 +1,6 @@
 //! With the `emulator` feature, compiles the IHCP fixture trace `fixtures/ihcp/drtp1_orbit.csv` into a table of
-//! plate temperatures in 0.01 °C (the fixture's values are multiples of its 0.02 K quantum, so this is exact).
+//! plate temperatures in 0.01 °C (the fixture's values are multiples of its 0.02 K quantum, so this is exact);
+//! and the six-sensor case-2 window `firmware/data/case2_window.csv` (written by `firmware/gen-trace.py`).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -52,6 +53,45 @@ fn main() {
         centi
     )
     .unwrap();
+    case2_window(&manifest, &mut out);
     let dest = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("trace.rs");
     std::fs::write(dest, out).expect("write trace.rs");
+}
+
+/// The six-sensor window of the case-2 pass: one 0.01 °C column per plate.
+fn case2_window(manifest: &std::path::Path, out: &mut String) {
+    let csv = manifest.join("../data/case2_window.csv");
+    println!("cargo:rerun-if-changed={}", csv.display());
+    let text = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut rows = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = rows.next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 8, "time_s, six plates, in_shadow");
+    let mut times = Vec::new();
+    let mut cols: Vec<Vec<i16>> = vec![Vec::new(); 6];
+    for l in rows {
+        let f: Vec<i64> = l.split(',').map(|x| x.parse().expect("integer")).collect();
+        times.push(f[0]);
+        for (c, col) in cols.iter_mut().enumerate() {
+            col.push(i16::try_from(f[c + 1]).expect("i16"));
+        }
+    }
+    for w in times.windows(2) {
+        assert_eq!(w[1] - w[0], 1, "1 s steps");
+    }
+    writeln!(out, "/// Pass time of the first sample of the case-2 window (s).").unwrap();
+    writeln!(out, "pub const CASE2_WINDOW_START_S: u32 = {};", times[0]).unwrap();
+    writeln!(out, "/// Sample interval of the case-2 window (µs).").unwrap();
+    writeln!(out, "pub const CASE2_WINDOW_DT_US: u64 = 1_000_000;").unwrap();
+    writeln!(
+        out,
+        "/// Plate temperatures (0.01 °C) of the case-2 window, per plate (+X +Y +Z −X −Y −Z)."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "pub static CASE2_WINDOW_CENTI_C: [[i16; {}]; 6] = {:?};",
+        times.len(),
+        cols
+    )
+    .unwrap();
 }

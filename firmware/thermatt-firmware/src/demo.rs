@@ -8,7 +8,12 @@
 //! * [`SolveCase`]: a dissertation reference case, its fluxes from the forward model at the true attitude, and
 //!   the attitude solver `thermatt::attitude::solve` in f32, cold (random restarts) or warm (one start).
 //!
-//! When the end-to-end `Estimator` lands, it replaces [`PlateSink`] as the acquisition layer's sink.
+//! * [`run_estimator`]: the real pipeline. Six emulated MAX31856 chips replay the six plates of a window of the
+//!   case-2 pass (`fixtures/passes/case2-orbit.toml`, pass time 0–1500 s from the ascending node: sunlit, then shadow from
+//!   1300 s;
+//!   `firmware/data/case2_window.csv`), the driver and the acquisition layer sample them at 1 Hz, and an
+//!   [`EstimatorSink`] feeds the core `thermatt::estimator::Estimator<f32, _>`, which estimates the attitude every
+//!   10 s as `thermatt run` does on the host.
 
 use core::convert::Infallible;
 use core::fmt;
@@ -17,6 +22,9 @@ use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::{solve, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
+use thermatt::estimator::{
+    EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
+};
 use thermatt::flux::{
     absorbed, cubesat6, AlbedoModel, CompactEpochContext, FluxEnvironment, FluxError, FluxSample, Plate,
 };
@@ -68,6 +76,8 @@ pub enum DemoError {
     Attitude(AttitudeError),
     /// The MAX31856 driver (on the emulated, infallible bus only `NotReady` can occur).
     Driver(max31856::Error<Infallible>),
+    /// The end-to-end estimator.
+    Estimator(EstimatorError),
     /// Fewer front-ends than channels were built.
     Channels,
 }
@@ -83,6 +93,7 @@ impl fmt::Display for DemoError {
             DemoError::Frames(e) => write!(f, "frames: {e:?}"),
             DemoError::Attitude(e) => write!(f, "attitude: {e}"),
             DemoError::Driver(e) => write!(f, "MAX31856: {e:?}"),
+            DemoError::Estimator(e) => write!(f, "estimator: {e}"),
             DemoError::Channels => f.write_str("front-end array incomplete"),
         }
     }
@@ -98,7 +109,8 @@ macro_rules! from_error {
     )*};
 }
 from_error!(IhcpError => Ihcp, OrbitError => Orbit, SunError => Sun, EpochError => Epoch, FluxError => Flux,
-    FramesError => Frames, AttitudeError => Attitude, max31856::Error<Infallible> => Driver);
+    FramesError => Frames, AttitudeError => Attitude, max31856::Error<Infallible> => Driver,
+    EstimatorError => Estimator);
 
 /// One flux estimate of one channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -232,6 +244,231 @@ pub fn run_ihcp<F: FnMut(&IhcpEvent)>(
     summary.rounds = acq.rounds();
     summary.missed = acq.missed_rounds();
     Ok(summary)
+}
+
+/// The estimator of the on-target pipeline (f32, seeded xoshiro restarts).
+pub type FwEstimator = Estimator<f32, Xoshiro256PlusPlus>;
+/// Acquisition rounds of the estimator run (1 s each: the whole case-2 window).
+pub const WINDOW_ROUNDS: usize = 1500;
+/// Estimate every this many rounds (the pass's `estimate_every_s` = 10 s).
+pub const ESTIMATE_EVERY_ROUNDS: usize = 10;
+/// The pass's `[estimator]` settings: future steps r, warm and cold restarts, seed.
+pub const PASS_FUTURE_STEPS: usize = 10;
+/// Warm restarts (`case2-orbit.toml`).
+pub const PASS_WARM_RESTARTS: usize = 4;
+/// Cold restarts (`case2-orbit.toml`).
+pub const PASS_COLD_RESTARTS: usize = 200;
+/// Seed of the estimator's restarts (`case2-orbit.toml`).
+pub const PASS_SEED: u64 = 1;
+/// The pass's reading noise σ_T (K) and quantum (K).
+pub const PASS_SIGMA_K: f64 = 0.05;
+/// The pass's reading quantum (K).
+pub const PASS_QUANTUM_K: f64 = 0.01;
+/// The pass's true attitude (orbital frame fixed), (ϑ, ψ, γ) in degrees.
+pub const PASS_TRUTH_DEG: [f32; 3] = [50.0, 50.0, 50.0];
+
+/// The epoch provider of `case2-orbit.toml`: Kepler orbit 400 × 600 km, Ω 40°, i 50°, ω 60°, estimator time 0 at
+/// the ascending node; equinox Sun (Δt = 0); dissertation S₀ and albedo model.
+pub fn case2_provider() -> Result<EpochProvider, DemoError> {
+    let planet = Planet::Earth;
+    let orbit = KeplerOrbit::new(
+        OrbitElements::from_km_deg(400.0, 600.0, 40.0, 50.0, 60.0),
+        &planet.constants(),
+    )?;
+    let t0 = orbit.time_since_node_at_arg_latitude(0.0)?;
+    Ok(EpochProvider {
+        planet,
+        orbit: OrbitSource::Kepler {
+            orbit,
+            time_since_node_at_zero_s: t0,
+        },
+        sun: SunSource::Equinox {
+            days_since_vernal_equinox_at_zero: 0.0,
+        },
+        solar_constant_w_m2: SOLAR_CONSTANT_DISSERTATION_W_M2,
+        flux_distance: FluxDistance::Mean,
+        albedo_model: AlbedoModel::Dissertation,
+    })
+}
+
+/// Builds the pass's estimator into `slot` (static storage on a target: it is ≈ 29 KB): six ДРТП-1 channels on
+/// the CubeSat faces (+X +Y +Z −X −Y −Z), the pass's noise, r, restarts and seed, as `thermatt run` configures it.
+pub fn case2_estimator_into(slot: &mut Option<FwEstimator>) -> Result<(), DemoError> {
+    *slot = None;
+    let dt_s = Trace::CASE2_WINDOW_DT_US as f64 * 1e-6;
+    let mut cfg = EstimatorConfig::<f32>::for_interval(dt_s, PASS_FUTURE_STEPS);
+    cfg.warm_restarts = PASS_WARM_RESTARTS;
+    cfg.cold_restarts = PASS_COLD_RESTARTS;
+    let est = slot.insert(Estimator::new(
+        case2_provider()?,
+        cfg,
+        Xoshiro256PlusPlus::seed_from_u64(PASS_SEED),
+    ));
+    let spec = thermatt::sensor::drtp1();
+    let mut beck = BeckConfig::new(&spec, dt_s, PASS_SIGMA_K, PASS_FUTURE_STEPS);
+    beck.quantum_k = PASS_QUANTUM_K;
+    for p in cubesat6::<f32>() {
+        est.add_channel(&spec, p.normal_body(), beck)?;
+    }
+    Ok(())
+}
+
+/// One attitude estimate of the pipeline (or why there is none at that time).
+#[derive(Debug, Clone, Copy)]
+pub struct EstimateEvent {
+    /// Round after which the estimate ran.
+    pub round: usize,
+    /// The estimate time (s, pass time): the aligned time of the channels.
+    pub t_s: f64,
+    /// The estimate.
+    pub result: Result<Estimate<f32>, EstimatorError>,
+    /// Instructions the estimate took (from the application's counter; 0 on the host).
+    pub instructions: u64,
+}
+
+/// What [`run_estimator`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EstimatorSummary {
+    /// Acquisition rounds.
+    pub rounds: u64,
+    /// Rounds missed by the schedule.
+    pub missed: u64,
+    /// Samples delivered to the estimator.
+    pub samples: u32,
+    /// Channel reads that produced no sample.
+    pub channel_errors: u32,
+    /// Samples the estimator's inverse solvers rejected (or could not route).
+    pub rejected: u32,
+    /// Estimates attempted.
+    pub estimates: u32,
+    /// Estimates that returned an error (the first ones are the inverse solvers' warm-up).
+    pub failed: u32,
+}
+
+/// The acquisition layer's sink in the real pipeline: the end-to-end estimator. Sample times are shifted onto
+/// pass time (the window starts at [`Trace::CASE2_WINDOW_START_S`]).
+#[derive(Debug)]
+pub struct EstimatorSink<'a> {
+    /// The estimator.
+    pub estimator: &'a mut FwEstimator,
+    /// Estimator time of acquisition time 0 (s).
+    pub t0_s: f64,
+    /// Samples delivered.
+    pub samples: u32,
+    /// Samples rejected.
+    pub rejected: u32,
+}
+
+impl TemperatureSink for EstimatorSink<'_> {
+    fn accept(&mut self, s: &ChannelSample) {
+        self.samples += 1;
+        let flags = self
+            .estimator
+            .push(s.channel, Sample::new(self.t0_s + s.t_s(), s.temperature_k));
+        if flags.is_err() || flags.is_ok_and(|f| f.contains(thermatt::ihcp::Flags::REJECTED)) {
+            self.rejected += 1;
+        }
+    }
+}
+
+/// Runs the real pipeline on the case-2 window: emulated MAX31856 chips → driver → acquisition → `est`, with an
+/// estimate every [`ESTIMATE_EVERY_ROUNDS`] rounds at the channels' aligned time, reported to `report`.
+/// `counter` is the application's instruction (or cycle) counter, read around each estimate.
+pub fn run_estimator(
+    est: &mut FwEstimator,
+    counter: &mut dyn FnMut() -> u64,
+    report: &mut dyn FnMut(&EstimateEvent),
+) -> Result<EstimatorSummary, DemoError> {
+    let clock = SimClock::new();
+    let config = Config {
+        thermocouple: TcType::K,
+        averaging: Averaging::One,
+        filter: MainsFilter::Hz50,
+        open_circuit: OpenCircuitDetection::Enabled,
+    };
+    let mut devices = heapless::Vec::<_, CHANNELS>::new();
+    for c in 0..CHANNELS {
+        let trace = Trace::case2_window(c).ok_or(DemoError::Channels)?;
+        let mut dev = Max31856::new(EmulatedMax31856::new(&clock, trace, 0, COLD_JUNCTION_C));
+        dev.configure(config)?;
+        let dev = dev.into_continuous().map_err(|e| e.error)?;
+        if devices.push(dev).is_err() {
+            break;
+        }
+    }
+    let Ok(mut front_ends) = devices.into_array::<CHANNELS>() else {
+        return Err(DemoError::Channels);
+    };
+    let mut sink = EstimatorSink {
+        estimator: est,
+        t0_s: f64::from(Trace::CASE2_WINDOW_START_S),
+        samples: 0,
+        rejected: 0,
+    };
+    let mut summary = EstimatorSummary::default();
+    let mut acq = Acquisition::<CHANNELS>::new(Trace::CASE2_WINDOW_DT_US);
+    let mut delay = SimDelay(&clock);
+    let mut clk = &clock;
+    for k in 0..WINDOW_ROUNDS {
+        if let Some(round) = acq.poll(&mut front_ends, &mut clk, &mut delay, &mut sink) {
+            summary.channel_errors += round.results.iter().filter(|r| r.is_err()).count() as u32;
+        }
+        if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
+            if let Some(t) = sink.estimator.aligned_time() {
+                let c0 = counter();
+                let result = sink.estimator.estimate(t);
+                let instructions = counter().saturating_sub(c0);
+                summary.estimates += 1;
+                summary.failed += u32::from(result.is_err());
+                report(&EstimateEvent {
+                    round: k,
+                    t_s: t,
+                    result,
+                    instructions,
+                });
+            }
+        }
+        let next = acq.next_due_us().unwrap_or(0);
+        clock.advance_us(next.saturating_sub(clock.get_us()));
+    }
+    summary.rounds = acq.rounds();
+    summary.missed = acq.missed_rounds();
+    summary.samples = sink.samples;
+    summary.rejected = sink.rejected;
+    Ok(summary)
+}
+
+/// Writes the line the QEMU run prints for an estimate: time, angles (deg), cost, channels used, shadow, which
+/// angles were determined, warm/cold, ambiguity, evaluations; or the error. Floats in `{}` (shortest round trip).
+pub fn write_estimate_line<W: fmt::Write>(w: &mut W, e: &EstimateEvent) -> fmt::Result {
+    write!(w, "estimate round={} t={}", e.round, e.t_s)?;
+    match &e.result {
+        Ok(x) => {
+            let [p, y, r] = x.attitude.to_degrees();
+            let det = |b: bool| if b { '1' } else { '0' };
+            write!(
+                w,
+                " pitch={p} yaw={y} roll={r} cost={} used={} shadow={} determined={}{}{} start={} ambiguous={} \
+                 evals={} age={}",
+                x.cost,
+                x.used.0,
+                u8::from(x.in_shadow),
+                det(x.determined[0]),
+                det(x.determined[1]),
+                det(x.determined[2]),
+                match x.start {
+                    StartKind::Warm => "warm",
+                    StartKind::Cold => "cold",
+                },
+                u8::from(x.ambiguous),
+                x.evaluations,
+                x.data_age_s
+            )
+        }
+        Err(EstimatorError::NotEnoughSensors { usable, .. }) => write!(w, " error=not-enough-sensors usable={usable}"),
+        Err(EstimatorError::NoEstimates) => w.write_str(" error=no-estimates"),
+        Err(_) => w.write_str(" error=other"),
+    }
 }
 
 /// A dissertation reference case (SPEC §7) as published: orbit, date, true attitude.

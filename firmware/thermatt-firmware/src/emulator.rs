@@ -70,6 +70,20 @@ impl Trace {
         centi_c: &DRTP1_ORBIT_CENTI_C,
     };
 
+    /// Plate `plate` (0–5: +X +Y +Z −X −Y −Z) of the six-sensor case-2 window (`firmware/data/case2_window.csv`,
+    /// 1 s steps from pass time [`Trace::CASE2_WINDOW_START_S`] = 0: sunlit, then the shadow entry at 1300 s).
+    pub fn case2_window(plate: usize) -> Option<Trace> {
+        CASE2_WINDOW_CENTI_C.get(plate).map(|col| Trace {
+            dt_us: CASE2_WINDOW_DT_US,
+            centi_c: col,
+        })
+    }
+
+    /// Pass time of the case-2 window's first sample (s).
+    pub const CASE2_WINDOW_START_S: u32 = CASE2_WINDOW_START_S;
+    /// Sample interval of the case-2 window (µs).
+    pub const CASE2_WINDOW_DT_US: u64 = CASE2_WINDOW_DT_US;
+
     /// The temperature (°C) at `t_us`, `offset` samples into the trace (sample and hold); `None` past its end.
     pub fn celsius_at(&self, t_us: u64, offset: usize) -> Option<f32> {
         let i = usize::try_from(t_us / self.dt_us.max(1)).ok()?.checked_add(offset)?;
