@@ -3,18 +3,22 @@
 //!
 //! * [`problem`]: the functional J (3.5) over a [`FluxModel`], with input validation.
 //! * [`descent`]: one conjugate-direction descent, its safeguards and stopping rules.
-//! * [`restarts`]: random restarts, the table of distinct minima, ambiguity and observability.
+//! * [`restarts`]: random restarts, the table of distinct minima, ambiguity and observability; the
+//!   [`Policy`] (`Faithful` random restarts, or `Smart`: closed-form start, refinement, a few restarts).
+//! * [`init`]: the closed-form initial attitude from the pair-difference of the fluxes (issue 10).
 //! * [`model`]: the physical model (epoch context + plates) behind the [`FluxModel`] trait.
 
 pub mod descent;
+pub mod init;
 pub mod model;
 pub mod problem;
 pub mod restarts;
 
 pub use descent::{descend, Descent, DescentConfig, StopReason};
+pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
-pub use restarts::{solve, Candidate, RestartConfig, Solution, MAX_CANDIDATES};
+pub use restarts::{solve, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
 
 use core::fmt;
 
@@ -79,6 +83,14 @@ pub enum AttitudeError {
     },
     /// No start was given and zero random restarts were requested.
     NoStarts,
+    /// The closed-form initializer cannot run here (see [`init`]); the `Smart` policy falls back to random
+    /// restarts.
+    InitUnavailable {
+        /// What is missing or degenerate.
+        what: &'static str,
+        /// The offending value (a count or a norm, as `what` says).
+        value: f64,
+    },
 }
 
 impl fmt::Display for AttitudeError {
@@ -113,9 +125,12 @@ impl fmt::Display for AttitudeError {
             AttitudeError::Flux(e) => write!(f, "flux model: {e}"),
             AttitudeError::Model { what } => write!(f, "flux model error: {what}"),
             AttitudeError::NoStarts => f.write_str("no starting point and zero restarts requested"),
+            AttitudeError::InitUnavailable { what, value } => write!(f, "initializer unavailable: {what} ({value})"),
         }
     }
 }
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_init;

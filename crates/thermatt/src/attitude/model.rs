@@ -1,5 +1,6 @@
 //! The physical flux model as the solver sees it: an epoch context and the sensor plates.
 
+use super::init::InitGeometry;
 use super::problem::{FluxModel, Observability};
 use super::AttitudeError;
 use crate::flux::{self, EpochContext, Plate};
@@ -45,6 +46,23 @@ impl<T: RealField + Copy> FluxModel<T> for PlateModel<'_, T> {
 
     fn normal(&self, sensor: usize) -> Option<Vector3<T>> {
         self.plates.get(sensor).map(Plate::normal_body)
+    }
+
+    /// The odd-part vector of [`super::init::odd_vector`] for the plates' mean coating (exact when every plate has
+    /// the same coating, as on the dissertation's CubeSat), the Sun and the shadow flag.
+    fn init_geometry(&self) -> Option<InitGeometry<T>> {
+        let count = self.plates.len();
+        if count == 0 {
+            return None;
+        }
+        let n: T = nalgebra::convert(count as f64);
+        let a_s = self.plates.iter().fold(T::zero(), |a, p| a + p.absorptivity()) / n;
+        let eps = self.plates.iter().fold(T::zero(), |a, p| a + p.emissivity()) / n;
+        Some(InitGeometry {
+            odd_orbital: super::init::odd_vector(self.ctx, a_s, eps),
+            sun_orbital: self.ctx.sun_orbital(),
+            in_shadow: self.ctx.in_shadow(),
+        })
     }
 
     fn observability(&self) -> Observability {

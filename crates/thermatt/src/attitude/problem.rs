@@ -21,6 +21,12 @@ pub trait FluxModel<T: RealField + Copy> {
     /// The body-frame unit normals of the sensors, used for the span check. `None` if unknown.
     fn normal(&self, sensor: usize) -> Option<Vector3<T>>;
 
+    /// The orbital-frame geometry the closed-form initializer needs ([`super::init`]). The default, `None`, means
+    /// the model cannot say; [`super::Policy::Smart`] then falls back to random restarts.
+    fn init_geometry(&self) -> Option<super::init::InitGeometry<T>> {
+        None
+    }
+
     /// Which angles the measurement can determine at this epoch. The default says all of them.
     fn observability(&self) -> Observability {
         Observability {

@@ -10,6 +10,7 @@
 //! exactly, is reported.
 
 use super::descent::{descend, Descent, DescentConfig, StopReason};
+use super::init::{initial_attitude, InitConfig};
 use super::problem::{FluxModel, Observability, Problem};
 use super::AttitudeError;
 use crate::frames::Attitude;
@@ -36,11 +37,15 @@ pub struct RestartConfig<T> {
     pub prune_ratio: Option<T>,
     /// The descent settings.
     pub descent: DescentConfig<T>,
+    /// How starting points are chosen; [`Policy::Faithful`] by default.
+    pub policy: Policy,
+    /// The initializer's settings (used by [`Policy::Smart`]).
+    pub init: InitConfig<T>,
 }
 
 impl<T: RealField + Copy> Default for RestartConfig<T> {
     /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, pruning at 100 × (J_best + floor) after
-    /// 10 iterations, default descent.
+    /// 10 iterations, default descent, the `Faithful` policy.
     fn default() -> Self {
         RestartConfig {
             restarts: 1000,
@@ -49,6 +54,8 @@ impl<T: RealField + Copy> Default for RestartConfig<T> {
             ambiguity_floor_w2_m4: T::one(),
             prune_ratio: Some(convert(100.0)),
             descent: DescentConfig::default(),
+            policy: Policy::Faithful,
+            init: InitConfig::default(),
         }
     }
 }
@@ -93,6 +100,11 @@ pub struct Solution<T> {
     pub determined: [bool; 3],
     /// The epoch's observability as reported by the model.
     pub observability: Observability,
+    /// [`Policy::Smart`]: the closed-form initializer gave at least one start.
+    pub initialized: bool,
+    /// [`Policy::Smart`]: the initializer was unavailable or its residual was poor, so
+    /// [`RestartConfig::restarts`] random starts were run as well.
+    pub fell_back: bool,
 }
 
 impl<T: RealField + Copy> Solution<T> {
@@ -183,8 +195,91 @@ pub fn random_start<T: RealField + Copy, R: RngCore>(rng: &mut R, yaw_free: bool
     }
 }
 
-/// Determines the attitude: descents from `extra_starts` (e.g. a previous solution or published starting
-/// points), then `config.restarts` random starts, keeping the table of distinct minima.
+/// How a determination chooses its starting points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Policy {
+    /// The dissertation's method (§2.3): descents from the extra starts and [`RestartConfig::restarts`] uniform
+    /// random starts only. The default, so that the dissertation replay is unchanged.
+    #[default]
+    Faithful,
+    /// The closed-form initializer of [`super::init`], a descent from each of its starts, then `restarts`
+    /// random starts. When the initializer is unavailable or the best residual fails
+    /// [`InitConfig::residual_tolerance`], the solver falls back to [`RestartConfig::restarts`] random starts.
+    Smart {
+        /// Random restarts run after the initialized descents (k).
+        restarts: usize,
+    },
+}
+
+/// Accumulates descents into the table of distinct minima.
+struct Run<'p, 'a, T, M> {
+    problem: &'p Problem<'a, T, M>,
+    config: &'p RestartConfig<T>,
+    descent: DescentConfig<T>,
+    floor: T,
+    table: Table<T>,
+    best: Option<Descent<T>>,
+    iterations: usize,
+    evaluations: usize,
+    runs: usize,
+    abandoned: usize,
+}
+
+impl<T: RealField + Copy, M: FluxModel<T>> Run<'_, '_, T, M> {
+    fn descend_from(&mut self, start: &Attitude<T>) -> Result<(), AttitudeError> {
+        let start = if self.descent.free[1] {
+            *start
+        } else {
+            Attitude {
+                yaw: T::zero(),
+                ..*start
+            }
+        };
+        let mut cfg = self.descent;
+        if let (Some(ratio), Some(b)) = (self.config.prune_ratio, self.best.as_ref()) {
+            cfg.abandon_above = Some(ratio * (b.cost + self.floor));
+        }
+        let d = descend(self.problem, &start, &cfg)?;
+        self.runs += 1;
+        self.iterations += d.iterations;
+        self.evaluations += d.evaluations;
+        if d.stop == StopReason::Abandoned {
+            self.abandoned += 1;
+            return Ok(());
+        }
+        self.table.insert(d.attitude, d.cost, self.config.merge_angle_rad);
+        if self.best.is_none_or(|b| d.cost < b.cost) {
+            self.best = Some(d);
+        }
+        Ok(())
+    }
+
+    fn random<R: RngCore>(&mut self, count: usize, rng: &mut R) -> Result<(), AttitudeError> {
+        for _ in 0..count {
+            let start = random_start(rng, self.descent.free[1]);
+            self.descend_from(&start)?;
+        }
+        Ok(())
+    }
+
+    /// √(J_best / Σ q²) ≤ tolerance: the residual check of the `Smart` policy.
+    fn residual_ok(&self) -> bool {
+        let Some(b) = self.best.as_ref() else {
+            return false;
+        };
+        let scale = self.problem.measured().iter().fold(T::zero(), |a, &q| a + q * q);
+        let tol = self.config.init.residual_tolerance;
+        b.cost <= tol * tol * scale
+    }
+}
+
+/// Determines the attitude according to [`RestartConfig::policy`].
+///
+/// * [`Policy::Faithful`]: descents from `extra_starts` (e.g. a previous solution or published starting
+///   points), then `config.restarts` random starts, keeping the table of distinct minima.
+/// * [`Policy::Smart`]: descents from the initializer's starts, then `extra_starts`, then k random starts; if
+///   the initializer is unavailable or the best residual is poor, `config.restarts` random starts follow
+///   ([`Solution::fell_back`]).
 ///
 /// In shadow (the model reports yaw unobservable) yaw is held at 0 and only (ϑ, γ) are solved, as in the
 /// dissertation; [`Solution::determined`] says so. Errors: a model error at a start point, or no start at all.
@@ -200,38 +295,50 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
         descent_cfg.free[1] = false;
     }
     let yaw_free = descent_cfg.free[1];
-    let mut table = Table::new();
-    let mut best: Option<Descent<T>> = None;
-    let (mut iterations, mut evaluations, mut runs, mut abandoned) = (0usize, 0usize, 0usize, 0usize);
-    let floor = config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64);
-
-    let total = extra_starts.len().saturating_add(config.restarts);
-    for k in 0..total {
-        let start = match extra_starts.get(k) {
-            Some(s) if yaw_free => *s,
-            Some(s) => Attitude { yaw: T::zero(), ..*s },
-            None => random_start(rng, yaw_free),
-        };
-        let mut cfg = descent_cfg;
-        if let (Some(ratio), Some(b)) = (config.prune_ratio, best.as_ref()) {
-            cfg.abandon_above = Some(ratio * (b.cost + floor));
+    let mut run = Run {
+        problem,
+        config,
+        descent: descent_cfg,
+        floor: config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64),
+        table: Table::new(),
+        best: None,
+        iterations: 0,
+        evaluations: 0,
+        runs: 0,
+        abandoned: 0,
+    };
+    let mut fell_back = false;
+    let mut initialized = false;
+    match config.policy {
+        Policy::Faithful => {
+            for s in extra_starts {
+                run.descend_from(s)?;
+            }
+            run.random(config.restarts, rng)?;
         }
-        let d = descend(problem, &start, &cfg)?;
-        runs += 1;
-        iterations += d.iterations;
-        evaluations += d.evaluations;
-        if d.stop == StopReason::Abandoned {
-            abandoned += 1;
-            continue;
-        }
-        table.insert(d.attitude, d.cost, config.merge_angle_rad);
-        if best.is_none_or(|b| d.cost < b.cost) {
-            best = Some(d);
+        Policy::Smart { restarts } => {
+            // An unavailable initializer is not an error: the random restarts below take over.
+            if let Ok(init) = initial_attitude(problem, &config.init, yaw_free) {
+                run.evaluations += init.evaluations;
+                initialized = init.count > 0;
+                for s in init.starts() {
+                    run.descend_from(s)?;
+                }
+            }
+            for s in extra_starts {
+                run.descend_from(s)?;
+            }
+            run.random(restarts, rng)?;
+            if !initialized || !run.residual_ok() {
+                fell_back = true;
+                run.random(config.restarts, rng)?;
+            }
         }
     }
-    let best = best.ok_or(AttitudeError::NoStarts)?;
+    let best = run.best.ok_or(AttitudeError::NoStarts)?;
+    let table = run.table;
 
-    let threshold = config.ambiguity_ratio * best.cost + floor;
+    let threshold = config.ambiguity_ratio * best.cost + run.floor;
     let ambiguous = table
         .slots
         .iter()
@@ -244,15 +351,17 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
         cost: best.cost,
         quaternion: best.attitude.quaternion(),
         best_descent: best,
-        iterations,
-        evaluations,
-        restarts: runs,
-        abandoned,
+        iterations: run.iterations,
+        evaluations: run.evaluations,
+        restarts: run.runs,
+        abandoned: run.abandoned,
         candidates: table.slots,
         candidate_count: table.len,
         ambiguous,
         determined: [true, yaw_free, true],
         observability,
+        initialized,
+        fell_back,
     })
 }
 

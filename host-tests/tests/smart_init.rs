@@ -1,0 +1,103 @@
+//! The `Smart` policy (issue 10) on the dissertation's nine cases: the closed-form initializer plus refinement,
+//! with no random restart at all (k = 0), must find the truth without falling back, and in shadow (case 2.2)
+//! pitch and roll with yaw held.
+
+use host_tests::{dissertation_cases, expected_str};
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use thermatt::attitude::{initial_attitude, solve, InitConfig, PlateModel, Policy, Problem, RestartConfig};
+use thermatt::flux::{AlbedoModel, FluxSample, Plate};
+use thermatt::frames::{wrap_pi, Attitude};
+
+struct Case {
+    name: String,
+    shadow: bool,
+    ctx: thermatt::flux::EpochContext<f64>,
+    plates: Vec<Plate<f64>>,
+    truth: Attitude<f64>,
+    measured: Vec<f64>,
+}
+
+fn cases() -> Vec<Case> {
+    dissertation_cases()
+        .into_iter()
+        .map(|(stem, s)| {
+            let epoch = s.resolve_epoch().unwrap();
+            let ctx = epoch.flux_context::<f64>(AlbedoModel::Dissertation).unwrap();
+            let plates: Vec<Plate<f64>> = s.plates::<f64>().unwrap().into_iter().map(|p| p.plate).collect();
+            let truth = s.attitude::<f64>().unwrap().unwrap();
+            let mut samples = vec![FluxSample::default(); plates.len()];
+            thermatt::flux::absorbed(&ctx, &plates, &truth, &mut samples).unwrap();
+            Case {
+                name: format!("{stem} ({})", expected_str(&s, "case")),
+                shadow: epoch.geometry.in_shadow,
+                ctx,
+                plates,
+                truth,
+                measured: samples.iter().map(|x| x.absorbed_w_m2).collect(),
+            }
+        })
+        .collect()
+}
+
+fn error_deg(case: &Case, found: &Attitude<f64>) -> f64 {
+    if case.shadow {
+        let dp = (found.pitch - case.truth.pitch).abs();
+        let dr = wrap_pi(found.roll - case.truth.roll).abs();
+        dp.max(dr).to_degrees()
+    } else {
+        found.rotation_angle_to(&case.truth).to_degrees()
+    }
+}
+
+#[test]
+fn smart_k0_finds_the_truth_in_every_case_without_fallback() {
+    for case in cases() {
+        let model = PlateModel::new(&case.ctx, &case.plates);
+        let problem = Problem::new(&model, &case.measured).unwrap();
+        let cfg = RestartConfig {
+            policy: Policy::Smart { restarts: 0 },
+            ..RestartConfig::default()
+        };
+        let sol = solve(&problem, &cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
+        let err = error_deg(&case, &sol.attitude);
+        println!(
+            "{}: err {err:.2e}° J {:.2e} descents {} evaluations {} fell back {}",
+            case.name, sol.cost, sol.restarts, sol.evaluations, sol.fell_back
+        );
+        // 0.01° is the replay's requirement for f64 (issue 4).
+        assert!(err <= 0.01, "{}: off by {err}°", case.name);
+        assert!(sol.initialized && !sol.fell_back, "{}: fell back", case.name);
+        // At most MAX_INIT_STARTS descents, no random restart.
+        assert!(
+            sol.restarts <= thermatt::attitude::init::MAX_INIT_STARTS,
+            "{}",
+            case.name
+        );
+        assert_eq!(sol.determined[1], !case.shadow, "{}", case.name);
+        if case.shadow {
+            assert_eq!(sol.attitude.yaw, 0.0, "{}: yaw must stay held", case.name);
+        }
+    }
+}
+
+#[test]
+fn initializer_alone_lands_near_the_truth() {
+    for case in cases() {
+        let model = PlateModel::new(&case.ctx, &case.plates);
+        let problem = Problem::new(&model, &case.measured).unwrap();
+        let init = initial_attitude(&problem, &InitConfig::default(), !case.shadow).unwrap();
+        let best = init.starts().map(|s| error_deg(&case, s)).fold(f64::INFINITY, f64::min);
+        println!(
+            "{}: closest start {best:.2}° of {} starts, scale {:.4}",
+            case.name, init.count, init.scale_ratio
+        );
+        // The scan's azimuth step is 15°: the nearest sample is within 7.5° of the truth's azimuth, and the
+        // difference vector fixes the other two angles up to the φ₂ clamp / specular fall-back remainder.
+        assert!(best <= 10.0, "{}: nearest start {best}°", case.name);
+        if case.shadow {
+            // In shadow d = ε c₁ sin²θ₀ A n̂ exactly: the closed form is exact.
+            assert!(best <= 1e-9, "{}: shadow closed form off by {best}°", case.name);
+        }
+    }
+}
