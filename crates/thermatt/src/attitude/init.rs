@@ -47,6 +47,7 @@
 //! The starts are then refined by the conjugate-direction descent ([`super::solve`] with
 //! [`super::Policy::Smart`]), which also checks the residual and falls back to random restarts when it is poor.
 
+use super::descent::gauss_newton_step;
 use super::problem::{to_f64, FluxModel, Problem};
 use super::AttitudeError;
 use crate::flux::{AlbedoModel, EpochContext, Reflection};
@@ -136,13 +137,16 @@ pub struct InitConfig<T> {
     pub starts: usize,
     /// Albedo iterations: re-estimate d after subtracting the modelled non-linear remainder.
     pub albedo_iterations: usize,
+    /// Take one Gauss–Newton step from every scan sample and score the better point (doubles the scan's
+    /// evaluations; makes the scan robust to a tilted family).
+    pub gauss_newton_scan: bool,
     /// The residual check: the initialized solution is accepted when √(J / Σ q_m²) ≤ this; otherwise
     /// [`super::Policy::Smart`] falls back to random restarts.
     pub residual_tolerance: T,
 }
 
 impl<T: RealField + Copy> Default for InitConfig<T> {
-    /// 24 azimuths (15°), 2 starts, 1 albedo iteration, residual tolerance 0.1.
+    /// 24 azimuths (15°), 2 starts, 1 albedo iteration, a Gauss–Newton step per sample, residual tolerance 0.1.
     ///
     /// 15° is well inside the descent's basin about the truth (the dissertation's starts converge from tens of
     /// degrees). 0.1 relative RMS is over three times the 3 % flux-recovery error the method is specified for
@@ -153,6 +157,7 @@ impl<T: RealField + Copy> Default for InitConfig<T> {
             azimuth_samples: 24,
             starts: 2,
             albedo_iterations: 1,
+            gauss_newton_scan: true,
             residual_tolerance: convert(0.1),
         }
     }
@@ -278,11 +283,11 @@ fn least_aligned_axis<T: RealField + Copy>(v: &Vector3<T>) -> Vector3<T> {
 
 /// The scan of step 2–3: attitudes with A v̂ = d̂ at `samples` azimuths, their J, and up to `keep` local
 /// minima over the circle, best first.
-struct Scan<T> {
-    starts: [Option<Attitude<T>>; MAX_INIT_STARTS],
-    costs: [T; MAX_INIT_STARTS],
-    count: usize,
-    evaluations: usize,
+pub(super) struct Scan<T> {
+    pub(super) starts: [Option<Attitude<T>>; MAX_INIT_STARTS],
+    pub(super) costs: [T; MAX_INIT_STARTS],
+    pub(super) count: usize,
+    pub(super) evaluations: usize,
 }
 
 fn scan<T: RealField + Copy, M: FluxModel<T>>(
@@ -291,6 +296,7 @@ fn scan<T: RealField + Copy, M: FluxModel<T>>(
     v_orb: &Vector3<T>,
     samples: usize,
     keep: usize,
+    gauss_steps: bool,
 ) -> Result<Scan<T>, AttitudeError> {
     let samples = samples.clamp(3, MAX_AZIMUTH_SAMPLES);
     let keep = keep.clamp(1, MAX_INIT_STARTS);
@@ -321,10 +327,26 @@ fn scan<T: RealField + Copy, M: FluxModel<T>>(
         let a = triad(&d, &b2, &v, &r2).ok_or(unavailable("TRIAD pair is degenerate"))?;
         *att = Attitude::from_matrix_a_unchecked(&a);
         evaluations += 1;
-        *cost = match problem.evaluate(att) {
-            Ok(e) => e.cost,
-            Err(_) => T::max_value().unwrap_or(T::one()),
+        let Ok(e) = problem.evaluate(att) else {
+            continue;
         };
+        *cost = e.cost;
+        // One Gauss–Newton step per sample absorbs the small tilt of the family (noise in d, the model's
+        // non-linear remainder), so that J along the scan measures the azimuth, not the tilt.
+        if gauss_steps {
+            if let Some(step) = gauss_newton_step(&e, [true; 3]) {
+                if let Ok(trial) = Attitude::new(att.pitch + step.x, att.yaw + step.y, att.roll + step.z) {
+                    let trial = trial.reduced();
+                    evaluations += 1;
+                    if let Ok(te) = problem.evaluate(&trial) {
+                        if te.cost < *cost {
+                            *att = trial;
+                            *cost = te.cost;
+                        }
+                    }
+                }
+            }
+        }
     }
     // Local minima on the circle, then the best `keep` of them.
     let mut out = Scan {
@@ -370,7 +392,7 @@ fn scan<T: RealField + Copy, M: FluxModel<T>>(
 /// ϑ = μ ± acos(d_x/ρ) with v_x + i v_y = ρ e^{iμ}; then γ turns (u_y, u_z) = (R_z(ϑ) v̂)_{y,z} onto (d_y, d_z):
 /// γ = atan2(u_z d_y − u_y d_z, u_y d_y + u_z d_z). For v̂ = n̂ this is ϑ = asin(−d_x), γ = atan2(d_z, −d_y).
 /// Only the roots with ϑ ∈ [−90°, 90°] keep yaw at 0.
-fn shadow_starts<T: RealField + Copy>(d_body: &Vector3<T>, v_orb: &Vector3<T>) -> Result<Scan<T>, AttitudeError> {
+pub(super) fn shadow_starts<T: RealField + Copy>(d_body: &Vector3<T>, v_orb: &Vector3<T>) -> Result<Scan<T>, AttitudeError> {
     let eps: T = convert(1e-9);
     let unavailable = |what| AttitudeError::InitUnavailable {
         what,
@@ -451,7 +473,7 @@ pub fn initial_attitude<T: RealField + Copy, M: FluxModel<T>>(
     let mut result = if shadow {
         shadow_starts(&d, &v)?
     } else {
-        scan(problem, &d, &v, config.azimuth_samples, config.starts)?
+        scan(problem, &d, &v, config.azimuth_samples, config.starts, config.gauss_newton_scan)?
     };
     evaluations += result.evaluations;
     if shadow {
@@ -474,7 +496,7 @@ pub fn initial_attitude<T: RealField + Copy, M: FluxModel<T>>(
             let d_model = difference_vector(model, flux)?;
             let remainder = d_model - best.matrix_a() * v;
             d = measured_d - remainder;
-            let again = scan(problem, &d, &v, config.azimuth_samples, config.starts)?;
+            let again = scan(problem, &d, &v, config.azimuth_samples, config.starts, config.gauss_newton_scan)?;
             evaluations += again.evaluations;
             // Keep the corrected scan's minima, plus the first scan's best if there is room and it differs.
             let mut merged = again;
