@@ -140,13 +140,20 @@ pub struct InitConfig<T> {
     /// Take one Gauss–Newton step from every scan sample and score the better point (doubles the scan's
     /// evaluations; makes the scan robust to a tilted family).
     pub gauss_newton_scan: bool,
+    /// Local descents from the refined best with each angle moved by ±[`InitConfig::jitter_rad`]: up to 6 (3
+    /// angles × 2 signs; 4 with yaw held). They step over a nearby false minimum of the piecewise model (a plate
+    /// at the specular fall-back jump or the Sun's terminator) that the initial descent can stop at.
+    pub jitter_starts: usize,
+    /// The jitter angle (rad).
+    pub jitter_rad: T,
     /// The residual check: the initialized solution is accepted when √(J / Σ q_m²) ≤ this; otherwise
     /// [`super::Policy::Smart`] falls back to random restarts.
     pub residual_tolerance: T,
 }
 
 impl<T: RealField + Copy> Default for InitConfig<T> {
-    /// 24 azimuths (15°), 2 starts, 1 albedo iteration, a Gauss–Newton step per sample, residual tolerance 0.1.
+    /// 24 azimuths (15°), 4 starts, 1 albedo iteration, a Gauss–Newton step per sample, 6 jitter starts at
+    /// 10°, residual tolerance 0.1.
     ///
     /// 15° is well inside the descent's basin about the truth (the dissertation's starts converge from tens of
     /// degrees). 0.1 relative RMS is over three times the 3 % flux-recovery error the method is specified for
@@ -155,9 +162,11 @@ impl<T: RealField + Copy> Default for InitConfig<T> {
     fn default() -> Self {
         InitConfig {
             azimuth_samples: 24,
-            starts: 2,
+            starts: 4,
             albedo_iterations: 1,
             gauss_newton_scan: true,
+            jitter_starts: 6,
+            jitter_rad: convert(10f64.to_radians()),
             residual_tolerance: convert(0.1),
         }
     }

@@ -262,6 +262,30 @@ impl<T: RealField + Copy, M: FluxModel<T>> Run<'_, '_, T, M> {
         Ok(())
     }
 
+    /// Descents from `center` with one angle moved by ±jitter (yaw skipped when held).
+    fn jitter(&mut self, center: &Attitude<T>) -> Result<(), AttitudeError> {
+        let h = self.config.init.jitter_rad;
+        let mut done = 0usize;
+        for axis in 0..3 {
+            if axis == 1 && !self.descent.free[1] {
+                continue;
+            }
+            for sign in [T::one(), -T::one()] {
+                if done >= self.config.init.jitter_starts {
+                    return Ok(());
+                }
+                let mut a = center.as_array();
+                if let Some(x) = a.get_mut(axis) {
+                    *x += h * sign;
+                }
+                let [pitch, yaw, roll] = a;
+                self.descend_from(&Attitude { pitch, yaw, roll }.reduced())?;
+                done += 1;
+            }
+        }
+        Ok(())
+    }
+
     /// √(J_best / Σ q²) ≤ tolerance: the residual check of the `Smart` policy.
     fn residual_ok(&self) -> bool {
         let Some(b) = self.best.as_ref() else {
@@ -323,6 +347,9 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
                 initialized = init.count > 0;
                 for s in init.starts() {
                     run.descend_from(s)?;
+                }
+                if let Some(best) = run.best.map(|b| b.attitude) {
+                    run.jitter(&best)?;
                 }
             }
             for s in extra_starts {
