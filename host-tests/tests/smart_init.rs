@@ -68,12 +68,9 @@ fn smart_k0_finds_the_truth_in_every_case_without_fallback() {
         // 0.01° is the replay's requirement for f64 (issue 4).
         assert!(err <= 0.01, "{}: off by {err}°", case.name);
         assert!(sol.initialized && !sol.fell_back, "{}: fell back", case.name);
-        // At most MAX_INIT_STARTS descents, no random restart.
-        assert!(
-            sol.restarts <= thermatt::attitude::init::MAX_INIT_STARTS,
-            "{}",
-            case.name
-        );
+        // At most the initializer's starts and the jitter descents, no random restart.
+        let most = thermatt::attitude::init::MAX_INIT_STARTS + cfg.init.jitter_starts;
+        assert!(sol.restarts <= most, "{}: {} descents", case.name, sol.restarts);
         assert_eq!(sol.determined[1], !case.shadow, "{}", case.name);
         if case.shadow {
             assert_eq!(sol.attitude.yaw, 0.0, "{}: yaw must stay held", case.name);

@@ -336,16 +336,12 @@ fn smart_uses_far_fewer_evaluations_than_faithful() {
     let q = measure(&ctx, &plates, &truth);
     let model = PlateModel::new(&ctx, &plates);
     let problem = Problem::new(&model, &q).unwrap();
-    let cfg = RestartConfig {
-        restarts: 100,
-        ..RestartConfig::default()
-    };
-    let faithful = solve(&problem, &cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
+    let faithful = solve(&problem, &RestartConfig::default(), &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
     let sol = solve(&problem, &smart(0), &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
     assert!(sol.attitude.rotation_angle_to(&faithful.attitude) < 1e-6);
-    // 100 restarts use thousands of evaluations; the initializer's scans (2 × 24) plus a few short descents,
-    // a few tens to ~150.
-    assert!(sol.evaluations <= 200, "{} evaluations", sol.evaluations);
-    assert!(faithful.evaluations > 10 * sol.evaluations);
+    // 1000 restarts use ~20 000 evaluations; the initializer's two scans (2 × 24 samples, each with a
+    // Gauss–Newton step) plus up to 4 + 6 short descents, about 200 (the study's mean is 195).
+    assert!(sol.evaluations <= 400, "{} evaluations", sol.evaluations);
+    assert!(faithful.evaluations > 20 * sol.evaluations, "{} vs {}", faithful.evaluations, sol.evaluations);
 }
 
