@@ -2,7 +2,10 @@
 //!
 //! * a cold determination with 1000 random restarts, f64 and f32, with the default restart pruning and, side by
 //!   side, without it (the ratio of the two is the pruning speed-up);
-//! * one descent from one random start (the median over a fixed set of starts).
+//! * one descent from one random start (the median over a fixed set of starts);
+//! * cold `Faithful` (1000 random restarts) against cold `Smart` (closed-form initializer, refinement, k = 0 and
+//!   k = 8 random restarts) side by side in one group, f64 and f32; the ratio of the medians is the speed-up
+//!   (issue 10). The evaluations per solve are printed before the group runs.
 //!
 //! Run: `cargo bench -p thermatt --bench attitude`.
 
@@ -11,7 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::restarts::random_start;
-use thermatt::attitude::{descend, solve, DescentConfig, PlateModel, Problem, RestartConfig};
+use thermatt::attitude::{descend, solve, DescentConfig, PlateModel, Policy, Problem, RestartConfig};
 use thermatt::flux::{absorbed, cubesat6, EpochContext, FluxEnvironment, FluxSample, Plate};
 use thermatt::frames::{equatorial_to_orbital, Attitude};
 use thermatt::nalgebra::{convert, RealField, Vector3};
@@ -79,7 +82,46 @@ fn bench_descent(c: &mut Criterion) {
     );
 }
 
+fn bench_policies<T: RealField + Copy>(c: &mut Criterion, precision: &str) {
+    let s = setup::<T>();
+    let model = PlateModel::new(&s.ctx, &s.plates);
+    let problem = Problem::new(&model, &s.measured).unwrap();
+    let faithful = RestartConfig::<T>::default();
+    let smart = |k| RestartConfig::<T> {
+        policy: Policy::Smart { restarts: k },
+        ..RestartConfig::default()
+    };
+    let configs = [
+        ("Faithful 1000", faithful),
+        ("Smart k=0", smart(0)),
+        ("Smart k=8", smart(8)),
+    ];
+    for (name, cfg) in &configs {
+        let sol = solve(&problem, cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
+        eprintln!(
+            "{name}, {precision}: {} evaluations, {} descents, J {:e}, fell back {}",
+            sol.evaluations,
+            sol.restarts,
+            sol.cost.to_subset().unwrap_or(f64::NAN),
+            sol.fell_back
+        );
+    }
+    let mut group = c.benchmark_group(format!("cold policy, {precision}"));
+    group.sample_size(20);
+    for (name, cfg) in &configs {
+        group.bench_function(*name, |b| {
+            b.iter(|| {
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+                black_box(solve(black_box(&problem), cfg, &[], &mut rng).unwrap())
+            })
+        });
+    }
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
+    bench_policies::<f64>(c, "f64");
+    bench_policies::<f32>(c, "f32");
     bench_solve::<f64>(c, "1000 restarts, f64, pruned", true);
     bench_solve::<f64>(c, "1000 restarts, f64, unpruned", false);
     bench_solve::<f32>(c, "1000 restarts, f32, pruned", true);

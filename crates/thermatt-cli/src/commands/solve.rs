@@ -1,4 +1,9 @@
-//! `thermatt solve FILE [--json] [--restarts N] [--seed S] [--noise-rel X]`: attitude from measured fluxes.
+//! `thermatt solve FILE [--json] [--restarts N] [--seed S] [--noise-rel X] [--policy faithful|smart]
+//! [--smart-restarts K]`: attitude from measured fluxes.
+//!
+//! `--policy faithful` (the default) is the dissertation's random restarts; `--policy smart` starts from the
+//! closed-form initializer (`thermatt::attitude::init`), adds K random restarts, and falls back to `--restarts N`
+//! random restarts when the initializer's residual is poor.
 //!
 //! The measured absorbed fluxes come from `[measurement] absorbed_flux_w_m2 = [...]`, one per sensor in order.
 //! Without a `[measurement]` they are simulated from `[attitude]` with the forward model, optionally with relative
@@ -11,7 +16,7 @@ use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use std::path::PathBuf;
-use thermatt::attitude::{solve, DescentConfig, PlateModel, Problem, RestartConfig, StopReason};
+use thermatt::attitude::{solve, DescentConfig, PlateModel, Policy, Problem, RestartConfig, StopReason};
 use thermatt::flux::{self, AlbedoModel, FluxSample};
 use thermatt::frames::Attitude;
 use thermatt::nalgebra::{convert, RealField};
@@ -42,6 +47,13 @@ pub struct SolveArgs {
     /// Take every vector step as the dissertation does, instead of only steps that lower J.
     #[arg(long)]
     pub faithful_steps: bool,
+    /// Start policy: `faithful` (random restarts only, as the dissertation) or `smart` (closed-form initializer,
+    /// refinement, `--smart-restarts` random restarts, and `--restarts` only as the fall-back).
+    #[arg(long, default_value = "faithful", value_parser = ["faithful", "smart"])]
+    pub policy: String,
+    /// Random restarts after the initializer with `--policy smart` (k).
+    #[arg(long, default_value_t = 0)]
+    pub smart_restarts: usize,
 }
 
 /// One distinct local minimum.
@@ -78,6 +90,10 @@ pub struct SolveReport {
     pub quaternion: [f64; 4],
     /// Total descent iterations over all starts.
     pub iterations: usize,
+    /// The start policy used: `faithful` or `smart`.
+    pub policy: String,
+    /// `smart`: the initializer was unavailable or its residual poor, so `--restarts` random restarts ran.
+    pub fell_back: bool,
     /// Descents run.
     pub restarts: usize,
     /// Model evaluations (fluxes + Jacobian) over all descents.
@@ -148,6 +164,13 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
             faithful_steps: args.faithful_steps,
             ..DescentConfig::default()
         },
+        policy: if args.policy == "smart" {
+            Policy::Smart {
+                restarts: args.smart_restarts,
+            }
+        } else {
+            Policy::Faithful
+        },
         ..RestartConfig::default()
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
@@ -181,6 +204,8 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
         rms_residual_w_m2: (f(sol.cost) / measured.len() as f64).sqrt(),
         quaternion: [f(q.w), f(q.i), f(q.j), f(q.k)],
         iterations: sol.iterations,
+        policy: args.policy.clone(),
+        fell_back: sol.fell_back,
         restarts: sol.restarts,
         evaluations: sol.evaluations,
         stop_reason: stop.to_string(),
@@ -244,8 +269,13 @@ pub fn run(args: &SolveArgs) -> Result<(), CommandError> {
         r.cost, r.rms_residual_w_m2, r.stop_reason
     );
     println!(
-        "restarts   {} descents, {} iterations, precision {}",
-        r.restarts, r.iterations, r.precision
+        "restarts   {} descents, {} iterations, {} evaluations, policy {}{}, precision {}",
+        r.restarts,
+        r.iterations,
+        r.evaluations,
+        r.policy,
+        if r.fell_back { " (fell back to random restarts)" } else { "" },
+        r.precision
     );
     if let Some(e) = r.error_deg {
         println!("error      {e:.6}° from [attitude]");
