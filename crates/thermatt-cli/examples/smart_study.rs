@@ -83,7 +83,10 @@ fn random_attitude(rng: &mut Xoshiro256PlusPlus) -> Attitude<f64> {
 
 /// A generic Levenberg–Marquardt on the same residuals and Jacobian (Marquardt's diagonal scaling, λ ×10 on a
 /// rejected step and ÷10 on an accepted one), from one start. Returns (attitude, J, evaluations).
-fn levenberg_marquardt<M: FluxModel<f64>>(problem: &Problem<'_, f64, M>, start: Attitude<f64>) -> (Attitude<f64>, f64, usize) {
+fn levenberg_marquardt<M: FluxModel<f64>>(
+    problem: &Problem<'_, f64, M>,
+    start: Attitude<f64>,
+) -> (Attitude<f64>, f64, usize) {
     let normal = |e: &Evaluation<f64>| {
         let mut jtj = Matrix3::zeros();
         let mut jtr = Vector3::zeros();

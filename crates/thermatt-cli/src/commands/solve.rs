@@ -274,7 +274,11 @@ pub fn run(args: &SolveArgs) -> Result<(), CommandError> {
         r.iterations,
         r.evaluations,
         r.policy,
-        if r.fell_back { " (fell back to random restarts)" } else { "" },
+        if r.fell_back {
+            " (fell back to random restarts)"
+        } else {
+            ""
+        },
         r.precision
     );
     if let Some(e) = r.error_deg {

@@ -401,7 +401,10 @@ fn scan<T: RealField + Copy, M: FluxModel<T>>(
 /// ϑ = μ ± acos(d_x/ρ) with v_x + i v_y = ρ e^{iμ}; then γ turns (u_y, u_z) = (R_z(ϑ) v̂)_{y,z} onto (d_y, d_z):
 /// γ = atan2(u_z d_y − u_y d_z, u_y d_y + u_z d_z). For v̂ = n̂ this is ϑ = asin(−d_x), γ = atan2(d_z, −d_y).
 /// Only the roots with ϑ ∈ [−90°, 90°] keep yaw at 0.
-pub(super) fn shadow_starts<T: RealField + Copy>(d_body: &Vector3<T>, v_orb: &Vector3<T>) -> Result<Scan<T>, AttitudeError> {
+pub(super) fn shadow_starts<T: RealField + Copy>(
+    d_body: &Vector3<T>,
+    v_orb: &Vector3<T>,
+) -> Result<Scan<T>, AttitudeError> {
     let eps: T = convert(1e-9);
     let unavailable = |what| AttitudeError::InitUnavailable {
         what,
@@ -482,7 +485,14 @@ pub fn initial_attitude<T: RealField + Copy, M: FluxModel<T>>(
     let mut result = if shadow {
         shadow_starts(&d, &v)?
     } else {
-        scan(problem, &d, &v, config.azimuth_samples, config.starts, config.gauss_newton_scan)?
+        scan(
+            problem,
+            &d,
+            &v,
+            config.azimuth_samples,
+            config.starts,
+            config.gauss_newton_scan,
+        )?
     };
     evaluations += result.evaluations;
     if shadow {
@@ -505,7 +515,14 @@ pub fn initial_attitude<T: RealField + Copy, M: FluxModel<T>>(
             let d_model = difference_vector(model, flux)?;
             let remainder = d_model - best.matrix_a() * v;
             d = measured_d - remainder;
-            let again = scan(problem, &d, &v, config.azimuth_samples, config.starts, config.gauss_newton_scan)?;
+            let again = scan(
+                problem,
+                &d,
+                &v,
+                config.azimuth_samples,
+                config.starts,
+                config.gauss_newton_scan,
+            )?;
             evaluations += again.evaluations;
             // Keep the corrected scan's minima, plus the first scan's best if there is room and it differs.
             let mut merged = again;

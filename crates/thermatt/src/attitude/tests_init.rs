@@ -89,9 +89,16 @@ fn phi1_odd_identity_holds_on_a_brute_force_integral_with_partial_visibility() {
         let plus = phi1_brute(&n, theta0);
         let minus = phi1_brute(&(-n), theta0);
         let closed = phi1(psi.cos(), theta0.sin(), theta0.cos()).0;
-        assert!((plus - closed).abs() <= 2e-4, "ψ {psi_deg}: brute {plus} vs (1.73) {closed}");
+        assert!(
+            (plus - closed).abs() <= 2e-4,
+            "ψ {psi_deg}: brute {plus} vs (1.73) {closed}"
+        );
         let odd = plus - minus;
-        assert!((odd - st2 * psi.cos()).abs() <= 2e-4, "ψ {psi_deg}: odd part {odd} vs {}", st2 * psi.cos());
+        assert!(
+            (odd - st2 * psi.cos()).abs() <= 2e-4,
+            "ψ {psi_deg}: odd part {odd} vs {}",
+            st2 * psi.cos()
+        );
     }
 }
 
@@ -126,7 +133,11 @@ fn odd_vector_is_exact_in_shadow_and_where_phi2_is_unclamped() {
     for _ in 0..2000 {
         let n = unit_vector(&mut rng);
         let odd = absorbed_on(&shadow, &n, a_s, eps) - absorbed_on(&shadow, &(-n), a_s, eps);
-        assert!((odd - n.dot(&v)).abs() <= 1e-10, "shadow, N {n:?}: {odd} vs {}", n.dot(&v));
+        assert!(
+            (odd - n.dot(&v)).abs() <= 1e-10,
+            "shadow, N {n:?}: {odd} vs {}",
+            n.dot(&v)
+        );
     }
     // Diffuse epochs: exact wherever neither φ₂(±N) is clamped at 0.
     for &(gamma, h) in &[(20.0, 400.0), (45.0, 800.0), (60.0, 1500.0)] {
@@ -145,7 +156,11 @@ fn odd_vector_is_exact_in_shadow_and_where_phi2_is_unclamped() {
             }
             checked += 1;
             let odd = absorbed_on(&ctx, &n, a_s, eps) - absorbed_on(&ctx, &(-n), a_s, eps);
-            assert!((odd - n.dot(&v)).abs() <= 1e-9, "γ_S {gamma}, N {n:?}: {odd} vs {}", n.dot(&v));
+            assert!(
+                (odd - n.dot(&v)).abs() <= 1e-9,
+                "γ_S {gamma}, N {n:?}: {odd} vs {}",
+                n.dot(&v)
+            );
         }
         // The clamp is the exception, not the rule: most normals are checked.
         assert!(checked >= 1000, "γ_S {gamma}: only {checked} normals unclamped");
@@ -173,7 +188,11 @@ fn shadow_closed_form_inverts_pitch_and_roll_with_yaw_held() {
     let nadir = Vector3::new(0.0, -1.0, 0.0);
     for k in 0..500 {
         // A nadir odd vector (Earth) and, every other case, a tilted one (a planet with φ₂-type IR).
-        let v = if k % 2 == 0 { nadir * 150.0 } else { Vector3::new(0.3, -1.0, 0.2) * 120.0 };
+        let v = if k % 2 == 0 {
+            nadir * 150.0
+        } else {
+            Vector3::new(0.3, -1.0, 0.2) * 120.0
+        };
         let pitch = (uniform(&mut rng) - 0.5) * PI * 0.999;
         let roll = (uniform(&mut rng) - 0.5) * 2.0 * PI;
         let truth = Attitude::new(pitch, 0.0, roll).unwrap();
@@ -323,7 +342,10 @@ fn smart_falls_back_without_a_hint_and_on_a_poor_residual() {
     let problem = Problem::new(&plain, &bad).unwrap();
     let sol = solve(&problem, &cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(3)).unwrap();
     let scale: f64 = bad.iter().map(|x| x * x).sum();
-    assert!((sol.cost / scale).sqrt() > 0.1, "the corrupted measurement fits too well");
+    assert!(
+        (sol.cost / scale).sqrt() > 0.1,
+        "the corrupted measurement fits too well"
+    );
     assert!(sol.initialized && sol.fell_back);
     assert!(sol.restarts >= 32);
 }
@@ -336,12 +358,22 @@ fn smart_uses_far_fewer_evaluations_than_faithful() {
     let q = measure(&ctx, &plates, &truth);
     let model = PlateModel::new(&ctx, &plates);
     let problem = Problem::new(&model, &q).unwrap();
-    let faithful = solve(&problem, &RestartConfig::default(), &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
+    let faithful = solve(
+        &problem,
+        &RestartConfig::default(),
+        &[],
+        &mut Xoshiro256PlusPlus::seed_from_u64(4),
+    )
+    .unwrap();
     let sol = solve(&problem, &smart(0), &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
     assert!(sol.attitude.rotation_angle_to(&faithful.attitude) < 1e-6);
     // 1000 restarts use ~20 000 evaluations; the initializer's two scans (2 × 24 samples, each with a
     // Gauss–Newton step) plus up to 4 + 6 short descents, about 200 (the study's mean is 195).
     assert!(sol.evaluations <= 400, "{} evaluations", sol.evaluations);
-    assert!(faithful.evaluations > 20 * sol.evaluations, "{} vs {}", faithful.evaluations, sol.evaluations);
+    assert!(
+        faithful.evaluations > 20 * sol.evaluations,
+        "{} vs {}",
+        faithful.evaluations,
+        sol.evaluations
+    );
 }
-
