@@ -98,3 +98,33 @@ fn initializer_alone_lands_near_the_truth() {
         }
     }
 }
+
+#[test]
+fn cli_solve_with_policy_smart() {
+    use thermatt_cli::commands::solve::{report, SolveArgs};
+    let (_, scenario) = dissertation_cases()
+        .into_iter()
+        .find(|(stem, _)| stem == "case-2-1")
+        .unwrap();
+    let args = |policy: &str| SolveArgs {
+        file: "unused.toml".into(),
+        json: true,
+        restarts: 50,
+        seed: 1,
+        noise_rel: 0.0,
+        albedo: AlbedoModel::Dissertation,
+        precision: "f64".into(),
+        faithful_steps: false,
+        policy: policy.into(),
+        smart_restarts: 2,
+    };
+    let smart = report(&scenario, &args("smart")).unwrap();
+    assert_eq!(smart.policy, "smart");
+    assert!(!smart.fell_back);
+    // 0.01° as the replay; the initializer's ≤ 10 descents plus k = 2 restarts, not the 50 of --restarts.
+    assert!(smart.error_deg.unwrap() <= 0.01, "{:?}", smart.error_deg);
+    assert!(smart.restarts <= 12, "{} descents", smart.restarts);
+    let faithful = report(&scenario, &args("faithful")).unwrap();
+    assert_eq!(faithful.restarts, 50);
+    assert!(faithful.error_deg.unwrap() <= 0.01);
+}
