@@ -48,7 +48,7 @@ impl<T: RealField + Copy> FluxModel<T> for PlateModel<'_, T> {
         self.plates.get(sensor).map(Plate::normal_body)
     }
 
-    /// The odd-part vector of [`super::init::odd_vector`] for the plates' mean coating (exact when every plate has
+    /// The odd-part vector of [`flux::odd::odd_vector`] for the plates' mean coating (exact when every plate has
     /// the same coating, as on the dissertation's CubeSat), the Sun and the shadow flag.
     fn init_geometry(&self) -> Option<InitGeometry<T>> {
         let count = self.plates.len();
@@ -59,7 +59,7 @@ impl<T: RealField + Copy> FluxModel<T> for PlateModel<'_, T> {
         let a_s = self.plates.iter().fold(T::zero(), |a, p| a + p.absorptivity()) / n;
         let eps = self.plates.iter().fold(T::zero(), |a, p| a + p.emissivity()) / n;
         Some(InitGeometry {
-            odd_orbital: super::init::odd_vector(self.ctx, a_s, eps),
+            odd_orbital: flux::odd::odd_vector(self.ctx, a_s, eps),
             sun_orbital: self.ctx.sun_orbital(),
             in_shadow: self.ctx.in_shadow(),
         })

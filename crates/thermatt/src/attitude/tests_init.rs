@@ -2,9 +2,10 @@
 //!
 //! The dissertation's nine cases are replayed through `Smart` in `host-tests/tests/smart_init.rs`.
 
-use super::init::{difference_vector, odd_vector, shadow_starts, triad};
+use super::init::{difference_vector, shadow_starts, triad};
 use super::*;
 use crate::flux::albedo::diffuse_phi2;
+use crate::flux::odd::odd_vector;
 use crate::flux::view_factor::{f3, f3_star, phi1, Visibility};
 use crate::flux::{absorbed, cubesat6, incident, EpochContext, FluxEnvironment, FluxSample, Plate};
 use crate::frames::{equatorial_to_orbital, Attitude};

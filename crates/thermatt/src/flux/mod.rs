@@ -33,6 +33,7 @@ pub mod albedo;
 pub mod direct;
 pub mod epoch;
 mod error;
+pub mod odd;
 pub mod planet_ir;
 pub mod plate;
 pub mod quadrature;
