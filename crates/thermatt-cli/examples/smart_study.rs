@@ -16,12 +16,14 @@
 //! ```sh
 //! cargo run --release -p thermatt-cli --example smart_study -- --geometries 10000 --threads 2 --seed 2026
 //! ```
+//!
+//! Options: `--noise 0,0.03` (the levels), `--azimuth N` and `--jitter-deg D` (the Smart rows' initializer).
 #![allow(missing_docs)]
 
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::time::Instant;
-use thermatt::attitude::{solve, Evaluation, FluxModel, PlateModel, Policy, Problem, RestartConfig};
+use thermatt::attitude::{solve, Evaluation, FluxModel, InitConfig, PlateModel, Policy, Problem, RestartConfig};
 use thermatt::flux::{absorbed, cubesat6, EpochContext, FluxEnvironment, FluxSample, Plate};
 use thermatt::frames::{equatorial_to_orbital, Attitude};
 use thermatt::nalgebra::{Matrix3, Vector3};
@@ -182,7 +184,7 @@ impl Tally {
     }
 }
 
-fn one_geometry(index: u64, seed: u64, noise: f64, plates: &[Plate<f64>; 6], t: &mut Tally) {
+fn one_geometry(index: u64, seed: u64, noise: f64, init: InitConfig<f64>, plates: &[Plate<f64>; 6], t: &mut Tally) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let ctx = random_epoch(&mut rng);
     let truth = random_attitude(&mut rng);
@@ -223,6 +225,7 @@ fn one_geometry(index: u64, seed: u64, noise: f64, plates: &[Plate<f64>; 6], t: 
     for (i, &k) in SMART_K.iter().enumerate() {
         let cfg = RestartConfig {
             policy: Policy::Smart { restarts: k },
+            init,
             ..faithful_cfg
         };
         let clock = Instant::now();
@@ -261,7 +264,7 @@ fn one_geometry(index: u64, seed: u64, noise: f64, plates: &[Plate<f64>; 6], t: 
     }
 }
 
-fn run(geometries: u64, threads: u64, seed: u64, noise: f64) -> Tally {
+fn run(geometries: u64, threads: u64, seed: u64, noise: f64, init: InitConfig<f64>) -> Tally {
     let plates = cubesat6::<f64>();
     let mut total = Tally::default();
     std::thread::scope(|scope| {
@@ -272,7 +275,7 @@ fn run(geometries: u64, threads: u64, seed: u64, noise: f64) -> Tally {
                     let mut t = Tally::default();
                     let mut i = th;
                     while i < geometries {
-                        one_geometry(i, seed, noise, plates, &mut t);
+                        one_geometry(i, seed, noise, init, plates, &mut t);
                         i += threads;
                     }
                     t
@@ -350,6 +353,18 @@ fn main() {
     let threads = value("--threads", 2).max(1);
     let seed = value("--seed", 2026);
     THREADS_NOTE.with(|c| *c.borrow_mut() = threads);
+    // Initializer settings for the Smart rows (defaults: InitConfig::default()).
+    let defaults = InitConfig::<f64>::default();
+    let init = InitConfig {
+        azimuth_samples: value("--azimuth", defaults.azimuth_samples as u64) as usize,
+        jitter_rad: (value("--jitter-deg", 10) as f64).to_radians(),
+        ..defaults
+    };
+    println!(
+        "initializer: {} azimuth samples, jitter {:.0}°",
+        init.azimuth_samples,
+        init.jitter_rad.to_degrees()
+    );
     println!(
         "smart_study: {geometries} geometries per noise level, seed {seed}, {threads} threads (success: rotation \
          within 1° of the best of Faithful 1000, or J ≤ 2 J_F + 6 W²/m⁴)"
@@ -360,7 +375,7 @@ fn main() {
     };
     for noise in levels {
         let clock = Instant::now();
-        let t = run(geometries, threads, seed, noise);
+        let t = run(geometries, threads, seed, noise, init);
         report(noise, &t);
         println!("(wall time {:.0} s)", clock.elapsed().as_secs_f64());
     }
