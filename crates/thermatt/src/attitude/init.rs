@@ -45,7 +45,12 @@
 //!    held at 0, pitch and roll follow in closed form (yaw is unobservable, §2.3).
 //!
 //! The starts are then refined by the conjugate-direction descent ([`super::solve`] with
-//! [`super::Policy::Smart`]), which also checks the residual and falls back to random restarts when it is poor.
+//! [`super::Policy::Smart`]), which adds a few jitter descents around the refined best (±10° per angle), checks
+//! the residual and falls back to random restarts when it is poor.
+//!
+//! Cost: two scans of 24 samples with one Gauss–Newton step each (≈ 100 model evaluations), then the descents; a
+//! cold `Smart` solve with k = 0 averages 193 evaluations noise-free against 20 701 for 1000 random restarts
+//! (`docs/INIT.md`).
 
 use super::descent::gauss_newton_step;
 use super::problem::{to_f64, FluxModel, Problem};
