@@ -89,9 +89,10 @@ fn initializer_alone_lands_near_the_truth() {
             "{}: closest start {best:.2}° of {} starts, scale {:.4}",
             case.name, init.count, init.scale_ratio
         );
-        // The scan's azimuth step is 15°: the nearest sample is within 7.5° of the truth's azimuth, and the
-        // difference vector fixes the other two angles up to the φ₂ clamp / specular fall-back remainder.
-        assert!(best <= 10.0, "{}: nearest start {best}°", case.name);
+        // The scan's azimuth step is 10°, and each sample takes one Gauss–Newton step, which removes most of
+        // the remaining error: the nearest start is within 0.12° of the truth in every lit case (1° leaves
+        // margin; without the step it would be several degrees).
+        assert!(best <= 1.0, "{}: nearest start {best}°", case.name);
         if case.shadow {
             // In shadow d = ε c₁ sin²θ₀ A n̂ exactly: the closed form is exact.
             assert!(best <= 1e-9, "{}: shadow closed form off by {best}°", case.name);

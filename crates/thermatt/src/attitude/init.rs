@@ -35,7 +35,8 @@
 //!    a layout of opposite pairs (the cube) this is exactly d_i = q(+e_i) − q(−e_i); for other layouts it is the
 //!    best linear fit.
 //! 2. **Two of three angles.** d = A v fixes the rotation except for a turn about d. The Sun and nadir body
-//!    vectors lie on cones about d̂ at their known angles from v̂; for each azimuth φ of a sampled set the
+//!    vectors lie on cones about d̂ at their known angles from v̂; for each azimuth φ of a sampled set (36, 10°
+//!    apart, by default) the
 //!    attitude follows by **TRIAD** from the primary pair (d̂ ↔ v̂) and a secondary pair on the cone.
 //! 3. **The third angle.** The pair sums (the even part: |N·ŝ|, the view-factor sums) select φ: the scan keeps
 //!    the local minima of J over φ.
@@ -48,8 +49,8 @@
 //! [`super::Policy::Smart`]), which adds a few jitter descents around the refined best (±10° per angle), checks
 //! the residual and falls back to random restarts when it is poor.
 //!
-//! Cost: two scans of 24 samples with one Gauss–Newton step each (≈ 100 model evaluations), then the descents; a
-//! cold `Smart` solve with k = 0 averages 193 evaluations noise-free against 20 701 for 1000 random restarts
+//! Cost: two scans of 36 samples with one Gauss–Newton step each (≈ 150 model evaluations), then the descents; a
+//! cold `Smart` solve with k = 0 averages 245 evaluations noise-free against 20 701 for 1000 random restarts
 //! (`docs/INIT.md`).
 
 use super::descent::gauss_newton_step;
@@ -104,16 +105,16 @@ pub struct InitConfig<T> {
 }
 
 impl<T: RealField + Copy> Default for InitConfig<T> {
-    /// 24 azimuths (15°), 4 starts, 1 albedo iteration, a Gauss–Newton step per sample, 6 jitter starts at
+    /// 36 azimuths (10°), 4 starts, 1 albedo iteration, a Gauss–Newton step per sample, 6 jitter starts at
     /// 10°, residual tolerance 0.1.
     ///
-    /// 15° is well inside the descent's basin about the truth (the dissertation's starts converge from tens of
-    /// degrees). 0.1 relative RMS is over three times the 3 % flux-recovery error the method is specified for
+    /// 10° samples: over 10 000 noise-free random geometries, 36 samples reach 99.90 % of Faithful 1000's
+    /// basins against 99.79 % with 24 (15°), for +52 evaluations (`docs/INIT.md` §3). 0.1 relative RMS is over three times the 3 % flux-recovery error the method is specified for
     /// (SPEC §1), so a right basin passes with noise, while the distinct minima of J seen in the replays fit
     /// far worse.
     fn default() -> Self {
         InitConfig {
-            azimuth_samples: 24,
+            azimuth_samples: 36,
             starts: 4,
             albedo_iterations: 1,
             gauss_newton_scan: true,

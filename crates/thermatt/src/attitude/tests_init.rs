@@ -368,8 +368,8 @@ fn smart_uses_far_fewer_evaluations_than_faithful() {
     .unwrap();
     let sol = solve(&problem, &smart(0), &[], &mut Xoshiro256PlusPlus::seed_from_u64(4)).unwrap();
     assert!(sol.attitude.rotation_angle_to(&faithful.attitude) < 1e-6);
-    // 1000 restarts use ~20 000 evaluations; the initializer's two scans (2 × 24 samples, each with a
-    // Gauss–Newton step) plus up to 4 + 6 short descents, about 200 (the study's mean is 195).
+    // 1000 restarts use ~20 000 evaluations; the initializer's two scans (2 × 36 samples, each with a
+    // Gauss–Newton step) plus up to 4 + 6 short descents, about 250 (the study's mean is 245).
     assert!(sol.evaluations <= 400, "{} evaluations", sol.evaluations);
     assert!(
         faithful.evaluations > 20 * sol.evaluations,
