@@ -20,7 +20,7 @@ use core::fmt;
 
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use thermatt::attitude::{solve, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
+use thermatt::attitude::{solve_faithful, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::estimator::{
     EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
@@ -606,7 +606,7 @@ impl SolveCase {
             ..RestartConfig::default()
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        Ok(solve(&problem, &config, &[], &mut rng)?)
+        Ok(solve_faithful(&problem, &config, &[], &mut rng)?)
     }
 
     /// Warm determination: one descent from `start` (e.g. the previous estimate), no random restarts.
@@ -618,7 +618,12 @@ impl SolveCase {
             ..RestartConfig::default()
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
-        Ok(solve(&problem, &config, core::slice::from_ref(start), &mut rng)?)
+        Ok(solve_faithful(
+            &problem,
+            &config,
+            core::slice::from_ref(start),
+            &mut rng,
+        )?)
     }
 
     /// A warm start: the truth moved by (+2°, −2°, +2°), as after a few seconds of unmodelled motion.

@@ -18,7 +18,7 @@ pub use descent::{descend, Descent, DescentConfig, StopReason};
 pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
-pub use restarts::{solve, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
+pub use restarts::{solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
 
 use core::fmt;
 

@@ -225,6 +225,76 @@ struct Run<'p, 'a, T, M> {
     abandoned: usize,
 }
 
+impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
+    /// A run with nothing descended yet; yaw is held in shadow. Returns whether yaw is free, and the epoch's
+    /// observability.
+    fn start(problem: &'p Problem<'a, T, M>, config: &'p RestartConfig<T>) -> (Self, bool, Observability) {
+        let observability = problem.model().observability();
+        let mut descent = config.descent;
+        if !observability.yaw_observable {
+            descent.free[1] = false;
+        }
+        let yaw_free = descent.free[1];
+        let run = Run {
+            problem,
+            config,
+            descent,
+            floor: config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64),
+            table: Table::new(),
+            best: None,
+            iterations: 0,
+            evaluations: 0,
+            runs: 0,
+            abandoned: 0,
+        };
+        (run, yaw_free, observability)
+    }
+
+    /// The dissertation's starts: `extra_starts`, then `config.restarts` random ones.
+    fn faithful<R: RngCore>(&mut self, extra_starts: &[Attitude<T>], rng: &mut R) -> Result<(), AttitudeError> {
+        for s in extra_starts {
+            self.descend_from(s)?;
+        }
+        self.random(self.config.restarts, rng)
+    }
+
+    /// The solution: the best descent, the table of distinct minima and the ambiguity flag.
+    fn finish(
+        self,
+        yaw_free: bool,
+        observability: Observability,
+        initialized: bool,
+        fell_back: bool,
+    ) -> Result<Solution<T>, AttitudeError> {
+        let best = self.best.ok_or(AttitudeError::NoStarts)?;
+        let table = self.table;
+        let threshold = self.config.ambiguity_ratio * best.cost + self.floor;
+        let ambiguous = table
+            .slots
+            .iter()
+            .flatten()
+            .filter(|c| c.attitude.rotation_angle_to(&best.attitude) > self.config.merge_angle_rad)
+            .any(|c| c.cost <= threshold);
+        Ok(Solution {
+            attitude: best.attitude,
+            cost: best.cost,
+            quaternion: best.attitude.quaternion(),
+            best_descent: best,
+            iterations: self.iterations,
+            evaluations: self.evaluations,
+            restarts: self.runs,
+            abandoned: self.abandoned,
+            candidates: table.slots,
+            candidate_count: table.len,
+            ambiguous,
+            determined: [true, yaw_free, true],
+            observability,
+            initialized,
+            fell_back,
+        })
+    }
+}
+
 impl<T: RealField + Copy, M: FluxModel<T>> Run<'_, '_, T, M> {
     fn descend_from(&mut self, start: &Attitude<T>) -> Result<(), AttitudeError> {
         let start = if self.descent.free[1] {
@@ -313,33 +383,11 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     extra_starts: &[Attitude<T>],
     rng: &mut R,
 ) -> Result<Solution<T>, AttitudeError> {
-    let observability = problem.model().observability();
-    let mut descent_cfg = config.descent;
-    if !observability.yaw_observable {
-        descent_cfg.free[1] = false;
-    }
-    let yaw_free = descent_cfg.free[1];
-    let mut run = Run {
-        problem,
-        config,
-        descent: descent_cfg,
-        floor: config.ambiguity_floor_w2_m4 * convert(problem.sensor_count() as f64),
-        table: Table::new(),
-        best: None,
-        iterations: 0,
-        evaluations: 0,
-        runs: 0,
-        abandoned: 0,
-    };
+    let (mut run, yaw_free, observability) = Run::start(problem, config);
     let mut fell_back = false;
     let mut initialized = false;
     match config.policy {
-        Policy::Faithful => {
-            for s in extra_starts {
-                run.descend_from(s)?;
-            }
-            run.random(config.restarts, rng)?;
-        }
+        Policy::Faithful => run.faithful(extra_starts, rng)?,
         Policy::Smart { restarts } => {
             // An unavailable initializer is not an error: the random restarts below take over.
             if let Ok(init) = initial_attitude(problem, &config.init, yaw_free) {
@@ -362,34 +410,20 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
             }
         }
     }
-    let best = run.best.ok_or(AttitudeError::NoStarts)?;
-    let table = run.table;
+    run.finish(yaw_free, observability, initialized, fell_back)
+}
 
-    let threshold = config.ambiguity_ratio * best.cost + run.floor;
-    let ambiguous = table
-        .slots
-        .iter()
-        .flatten()
-        .filter(|c| c.attitude.rotation_angle_to(&best.attitude) > config.merge_angle_rad)
-        .any(|c| c.cost <= threshold);
-
-    Ok(Solution {
-        attitude: best.attitude,
-        cost: best.cost,
-        quaternion: best.attitude.quaternion(),
-        best_descent: best,
-        iterations: run.iterations,
-        evaluations: run.evaluations,
-        restarts: run.runs,
-        abandoned: run.abandoned,
-        candidates: table.slots,
-        candidate_count: table.len,
-        ambiguous,
-        determined: [true, yaw_free, true],
-        observability,
-        initialized,
-        fell_back,
-    })
+/// [`solve`] with [`Policy::Faithful`] whatever `config.policy` says, and without the initializer's code: for
+/// flash-constrained targets that never use [`Policy::Smart`] (the firmware's dissertation-faithful build).
+pub fn solve_faithful<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    extra_starts: &[Attitude<T>],
+    rng: &mut R,
+) -> Result<Solution<T>, AttitudeError> {
+    let (mut run, yaw_free, observability) = Run::start(problem, config);
+    run.faithful(extra_starts, rng)?;
+    run.finish(yaw_free, observability, false, false)
 }
 
 /// Returns `true` if the descent converged by one of the two stopping rules (3.79)/(3.80).
