@@ -295,31 +295,11 @@ impl Context {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
         let sol = attitude::solve(&problem, &cfg, &[], &mut rng).map_err(attitude_status)?;
         let ev = problem.evaluate(&sol.attitude).map_err(attitude_status)?;
-        #[allow(clippy::useless_conversion)] // Real is f32 on the thumb target
-        let f = |x: Real| f64::from(x);
+        let f = real_to_f64;
         let [p, y, r] = sol.attitude.to_degrees();
         let q = sol.quaternion;
-        let mut residuals = [0.0; THERMATT_MAX_SENSORS];
-        for (slot, &v) in residuals.iter_mut().zip(ev.residual.iter().take(ev.count)) {
-            *slot = f(v);
-        }
-        let mut candidates = [thermatt_candidate {
-            pitch_deg: 0.0,
-            yaw_deg: 0.0,
-            roll_deg: 0.0,
-            cost_w2_m4: 0.0,
-        }; THERMATT_MAX_CANDIDATES];
-        let mut count = 0u32;
-        for (slot, c) in candidates.iter_mut().zip(sol.candidates()) {
-            let [cp, cy, cr] = c.attitude.to_degrees();
-            *slot = thermatt_candidate {
-                pitch_deg: f(cp),
-                yaw_deg: f(cy),
-                roll_deg: f(cr),
-                cost_w2_m4: f(c.cost),
-            };
-            count += 1;
-        }
+        let residuals = residuals_c(ev.residual.get(..ev.count).unwrap_or(&[]));
+        let (candidates, count) = candidates_c(sol.candidates());
         let result = thermatt_result {
             pitch_deg: f(p),
             yaw_deg: f(y),
@@ -406,6 +386,46 @@ impl Default for Context {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// Residuals (W/m²) in the C result's fixed array; entries past `values.len()` are 0.
+pub(crate) fn residuals_c(values: &[Real]) -> [f64; THERMATT_MAX_SENSORS] {
+    let mut out = [0.0; THERMATT_MAX_SENSORS];
+    for (slot, &v) in out.iter_mut().zip(values) {
+        *slot = real_to_f64(v);
+    }
+    out
+}
+
+/// Distinct minima in the C result's fixed array, and how many are valid.
+pub(crate) fn candidates_c<'c>(
+    candidates: impl Iterator<Item = &'c thermatt::attitude::Candidate<Real>>,
+) -> ([thermatt_candidate; THERMATT_MAX_CANDIDATES], u32) {
+    let empty = thermatt_candidate {
+        pitch_deg: 0.0,
+        yaw_deg: 0.0,
+        roll_deg: 0.0,
+        cost_w2_m4: 0.0,
+    };
+    let mut out = [empty; THERMATT_MAX_CANDIDATES];
+    let mut count = 0u32;
+    for (slot, c) in out.iter_mut().zip(candidates) {
+        let [p, y, r] = c.attitude.to_degrees();
+        *slot = thermatt_candidate {
+            pitch_deg: real_to_f64(p),
+            yaw_deg: real_to_f64(y),
+            roll_deg: real_to_f64(r),
+            cost_w2_m4: real_to_f64(c.cost),
+        };
+        count += 1;
+    }
+    (out, count)
+}
+
+/// The computation precision widened to the interface's `double`.
+#[allow(clippy::useless_conversion)] // Real is f32 on the thumb target
+pub(crate) fn real_to_f64(x: Real) -> f64 {
+    f64::from(x)
 }
 
 /// The C code of a descent's stop reason.

@@ -1,7 +1,7 @@
 //! The temperature pipeline: timestamped thermocouple temperatures → online inverse heat conduction → attitude,
 //! through the core's `estimator::Estimator`.
 
-use crate::context::{Context, Real};
+use crate::context::{candidates_c, real_to_f64, residuals_c, Context, Real};
 use crate::status::thermatt_status as S;
 use crate::types::*;
 use rand_xoshiro::rand_core::SeedableRng;
@@ -145,35 +145,15 @@ impl Pipeline {
 }
 
 fn result_of(e: &Estimate<Real>) -> thermatt_result {
-    #[allow(clippy::useless_conversion)] // Real is f32 on the thumb target
-    let f = |x: Real| f64::from(x);
+    let f = real_to_f64;
     let [p, y, r] = e.attitude.to_degrees();
     let q = e.quaternion;
-    let mut residuals = [0.0; THERMATT_MAX_SENSORS];
-    for (slot, &v) in residuals.iter_mut().zip(e.residuals_w_m2.iter().take(e.channels)) {
-        *slot = f(v);
-    }
+    let residuals = residuals_c(e.residuals_w_m2.get(..e.channels).unwrap_or(&[]));
     let mut exclusions = [0u8; THERMATT_MAX_SENSORS];
     for (slot, &x) in exclusions.iter_mut().zip(e.exclusions.iter().take(e.channels)) {
         *slot = exclusion_code(x);
     }
-    let mut candidates = [thermatt_candidate {
-        pitch_deg: 0.0,
-        yaw_deg: 0.0,
-        roll_deg: 0.0,
-        cost_w2_m4: 0.0,
-    }; THERMATT_MAX_CANDIDATES];
-    let mut count = 0u32;
-    for (slot, c) in candidates.iter_mut().zip(e.candidates.iter().flatten()) {
-        let [cp, cy, cr] = c.attitude.to_degrees();
-        *slot = thermatt_candidate {
-            pitch_deg: f(cp),
-            yaw_deg: f(cy),
-            roll_deg: f(cr),
-            cost_w2_m4: f(c.cost),
-        };
-        count += 1;
-    }
+    let (candidates, count) = candidates_c(e.candidates.iter().flatten());
     thermatt_result {
         pitch_deg: f(p),
         yaw_deg: f(y),
