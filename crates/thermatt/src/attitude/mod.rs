@@ -6,17 +6,23 @@
 //! * [`restarts`]: random restarts, the table of distinct minima, ambiguity and observability; the
 //!   [`Policy`] (`Faithful` random restarts, or `Smart`: closed-form start, refinement, a few restarts).
 //! * [`init`]: the closed-form initial attitude from the pair-difference of the fluxes (issue 10).
+//! * [`noise`]: the flux-noise model σ_m = δ·q_m + σ₀ and the (robust) loss of the weighted fit (issue 12).
+//! * [`information`]: the Fisher information, the Cramér–Rao covariance and the weakly observed axis (issue 12).
 //! * [`model`]: the physical model (epoch context + plates) behind the [`FluxModel`] trait.
 
 pub mod descent;
+pub mod information;
 pub mod init;
 pub mod model;
+pub mod noise;
 pub mod problem;
 pub mod restarts;
 
 pub use descent::{descend, Descent, DescentConfig, StopReason};
+pub use information::{rotation_jacobian, Bound, Information};
 pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
+pub use noise::{Loss, NoiseModel};
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
 pub use restarts::{solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
 
@@ -91,6 +97,18 @@ pub enum AttitudeError {
         /// The offending value (a count or a norm, as `what` says).
         value: f64,
     },
+    /// A configuration parameter is out of its domain.
+    InvalidParameter {
+        /// Which parameter and its domain.
+        what: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The Fisher information is singular over the determined angles: the measurement does not determine them.
+    SingularInformation {
+        /// Its condition number (infinite when an eigenvalue is zero).
+        condition: f64,
+    },
 }
 
 impl fmt::Display for AttitudeError {
@@ -126,6 +144,10 @@ impl fmt::Display for AttitudeError {
             AttitudeError::Model { what } => write!(f, "flux model error: {what}"),
             AttitudeError::NoStarts => f.write_str("no starting point and zero restarts requested"),
             AttitudeError::InitUnavailable { what, value } => write!(f, "initializer unavailable: {what} ({value})"),
+            AttitudeError::InvalidParameter { what, value } => write!(f, "{what} (got {value})"),
+            AttitudeError::SingularInformation { condition } => {
+                write!(f, "Fisher information is singular (condition number {condition})")
+            }
         }
     }
 }
