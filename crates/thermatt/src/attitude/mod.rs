@@ -7,9 +7,11 @@
 //!   [`Policy`] (`Faithful` random restarts, or `Smart`: closed-form start, refinement, a few restarts).
 //! * [`init`]: the closed-form initial attitude from the pair-difference of the fluxes (issue 10).
 //! * [`noise`]: the flux-noise model σ_m = δ·q_m + σ₀ and the (robust) loss of the weighted fit (issue 12).
+//! * [`confidence`]: the verdict *confident* / ambiguous from likelihood ratios, fit and predicted 1σ (issue 12).
 //! * [`information`]: the Fisher information, the Cramér–Rao covariance and the weakly observed axis (issue 12).
 //! * [`model`]: the physical model (epoch context + plates) behind the [`FluxModel`] trait.
 
+pub mod confidence;
 pub mod descent;
 pub mod information;
 pub mod init;
@@ -18,6 +20,7 @@ pub mod noise;
 pub mod problem;
 pub mod restarts;
 
+pub use confidence::{assess, ConfidenceConfig, Doubt, Verdict};
 pub use descent::{descend, Descent, DescentConfig, StopReason};
 pub use information::{rotation_jacobian, Bound, Information};
 pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
