@@ -23,7 +23,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::{solve_faithful, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::estimator::{
-    EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
+    Channel, EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
 };
 use thermatt::flux::{
     absorbed, cubesat6, AlbedoModel, CompactEpochContext, FluxEnvironment, FluxError, FluxSample, Plate,
@@ -34,9 +34,11 @@ use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError};
 use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
 use thermatt::sun::{FluxDistance, SunError, SunModel};
 
-use crate::acquisition::{Acquisition, ChannelSample, TemperatureSink};
+use crate::acquisition::{Acquisition, ChannelSample, MonotonicClock, TemperatureSink};
 use crate::drivers::max31856::{self, Averaging, Config, MainsFilter, Max31856, OpenCircuitDetection, TcType};
 use crate::emulator::{EmulatedMax31856, SimClock, SimDelay, Trace};
+use crate::frontend::ThermocoupleFrontEnd;
+use embedded_hal::delay::DelayNs;
 
 /// Channels of the run (one per CubeSat face).
 pub const CHANNELS: usize = 6;
@@ -246,8 +248,12 @@ pub fn run_ihcp<F: FnMut(&IhcpEvent)>(
     Ok(summary)
 }
 
-/// The estimator of the on-target pipeline (f32, seeded xoshiro restarts).
-pub type FwEstimator = Estimator<f32, Xoshiro256PlusPlus>;
+/// The channel slots of the on-target estimator (≈ 10 KB in f32: static storage on a target).
+pub type ChannelSlots = [Option<Channel<f32>>; CHANNELS];
+/// The estimator of the on-target pipeline: f32, seeded xoshiro restarts, the compact flux context (quadrature
+/// table capacity 0: the dissertation albedo model, which the pass uses) and [`CHANNELS`] channel slots in
+/// caller storage, so that the estimator itself is a few hundred bytes.
+pub type FwEstimator<'a> = Estimator<f32, Xoshiro256PlusPlus, 0, &'a mut ChannelSlots>;
 /// Acquisition rounds of the estimator run (1 s each: the whole case-2 window).
 pub const WINDOW_ROUNDS: usize = 1500;
 /// Estimate every this many rounds (the pass's `estimate_every_s` = 10 s).
@@ -256,6 +262,9 @@ pub const ESTIMATE_EVERY_ROUNDS: usize = 10;
 pub const PASS_FUTURE_STEPS: usize = 10;
 /// Warm restarts (`case2-orbit.toml`).
 pub const PASS_WARM_RESTARTS: usize = 4;
+/// Warm restarts on target: none, only the descent from the previous solution (the 2 M instruction budget of a
+/// warm estimate; the pass's 4 random restarts cost ≈ 4 × more, see `docs/PERFORMANCE.md`).
+pub const FW_WARM_RESTARTS: usize = 0;
 /// Cold restarts (`case2-orbit.toml`).
 pub const PASS_COLD_RESTARTS: usize = 200;
 /// Seed of the estimator's restarts (`case2-orbit.toml`).
@@ -291,26 +300,25 @@ pub fn case2_provider() -> Result<EpochProvider, DemoError> {
     })
 }
 
-/// Builds the pass's estimator into `slot` (static storage on a target: it is ≈ 29 KB): six ДРТП-1 channels on
-/// the CubeSat faces (+X +Y +Z −X −Y −Z), the pass's noise, r, restarts and seed, as `thermatt run` configures it.
-pub fn case2_estimator_into(slot: &mut Option<FwEstimator>) -> Result<(), DemoError> {
-    *slot = None;
+/// The pass's estimator, its channel slots in `slots` (static storage on a target): six ДРТП-1 channels on the
+/// CubeSat faces (+X +Y +Z −X −Y −Z), the pass's noise, r, restarts and seed, as `thermatt run` configures it,
+/// except that a warm estimate adds no random restarts ([`FW_WARM_RESTARTS`]). Not inlined, so that the channels'
+/// construction temporaries leave the stack with it.
+#[inline(never)]
+pub fn case2_estimator(slots: &mut ChannelSlots) -> Result<FwEstimator<'_>, DemoError> {
+    let provider = case2_provider()?;
     let dt_s = Trace::CASE2_WINDOW_DT_US as f64 * 1e-6;
     let mut cfg = EstimatorConfig::<f32>::for_interval(dt_s, PASS_FUTURE_STEPS);
-    cfg.warm_restarts = PASS_WARM_RESTARTS;
+    cfg.warm_restarts = FW_WARM_RESTARTS;
     cfg.cold_restarts = PASS_COLD_RESTARTS;
-    let est = slot.insert(Estimator::new(
-        case2_provider()?,
-        cfg,
-        Xoshiro256PlusPlus::seed_from_u64(PASS_SEED),
-    ));
+    let mut est = Estimator::with_storage(slots, provider, cfg, Xoshiro256PlusPlus::seed_from_u64(PASS_SEED));
     let spec = thermatt::sensor::drtp1();
     let mut beck = BeckConfig::new(&spec, dt_s, PASS_SIGMA_K, PASS_FUTURE_STEPS);
     beck.quantum_k = PASS_QUANTUM_K;
     for p in cubesat6::<f32>() {
         est.add_channel(&spec, p.normal_body(), beck)?;
     }
-    Ok(())
+    Ok(est)
 }
 
 /// One attitude estimate of the pipeline (or why there is none at that time).
@@ -348,9 +356,9 @@ pub struct EstimatorSummary {
 /// The acquisition layer's sink in the real pipeline: the end-to-end estimator. Sample times are shifted onto
 /// pass time (the window starts at [`Trace::CASE2_WINDOW_START_S`]).
 #[derive(Debug)]
-pub struct EstimatorSink<'a> {
+pub struct EstimatorSink<'a, 'b> {
     /// The estimator.
-    pub estimator: &'a mut FwEstimator,
+    pub estimator: &'a mut FwEstimator<'b>,
     /// Estimator time of acquisition time 0 (s).
     pub t0_s: f64,
     /// Samples delivered.
@@ -359,7 +367,7 @@ pub struct EstimatorSink<'a> {
     pub rejected: u32,
 }
 
-impl TemperatureSink for EstimatorSink<'_> {
+impl TemperatureSink for EstimatorSink<'_, '_> {
     fn accept(&mut self, s: &ChannelSample) {
         self.samples += 1;
         let flags = self
@@ -374,8 +382,9 @@ impl TemperatureSink for EstimatorSink<'_> {
 /// Runs the real pipeline on the case-2 window: emulated MAX31856 chips → driver → acquisition → `est`, with an
 /// estimate every [`ESTIMATE_EVERY_ROUNDS`] rounds at the channels' aligned time, reported to `report`.
 /// `counter` is the application's instruction (or cycle) counter, read around each estimate.
+#[inline(never)]
 pub fn run_estimator(
-    est: &mut FwEstimator,
+    est: &mut FwEstimator<'_>,
     counter: &mut dyn FnMut() -> u64,
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> Result<EstimatorSummary, DemoError> {
@@ -410,22 +419,13 @@ pub fn run_estimator(
     let mut delay = SimDelay(&clock);
     let mut clk = &clock;
     for k in 0..WINDOW_ROUNDS {
-        if let Some(round) = acq.poll(&mut front_ends, &mut clk, &mut delay, &mut sink) {
-            summary.channel_errors += round.results.iter().filter(|r| r.is_err()).count() as u32;
-        }
+        summary.channel_errors += poll(&mut acq, &mut front_ends, &mut clk, &mut delay, &mut sink);
         if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
             if let Some(t) = sink.estimator.aligned_time() {
-                let c0 = counter();
-                let result = sink.estimator.estimate(t);
-                let instructions = counter().saturating_sub(c0);
+                let event = estimate_at(sink.estimator, k, t, counter);
                 summary.estimates += 1;
-                summary.failed += u32::from(result.is_err());
-                report(&EstimateEvent {
-                    round: k,
-                    t_s: t,
-                    result,
-                    instructions,
-                });
+                summary.failed += u32::from(event.result.is_err());
+                report(&event);
             }
         }
         let next = acq.next_due_us().unwrap_or(0);
@@ -436,6 +436,34 @@ pub fn run_estimator(
     summary.samples = sink.samples;
     summary.rejected = sink.rejected;
     Ok(summary)
+}
+
+/// One acquisition round (if due) into the estimator; returns the channel reads that failed. Not inlined, so
+/// that the drivers' and the inverse solvers' stack frames are never live at the same time as the estimate's.
+#[inline(never)]
+fn poll<F: ThermocoupleFrontEnd, C: MonotonicClock, D: DelayNs, S: TemperatureSink>(
+    acq: &mut Acquisition<CHANNELS>,
+    front_ends: &mut [F; CHANNELS],
+    clock: &mut C,
+    delay: &mut D,
+    sink: &mut S,
+) -> u32 {
+    acq.poll(front_ends, clock, delay, sink)
+        .map_or(0, |round| round.results.iter().filter(|r| r.is_err()).count() as u32)
+}
+
+/// One estimate at `t_s`, with the instructions it took by `counter`. Not inlined (see [`poll`]).
+#[inline(never)]
+fn estimate_at(est: &mut FwEstimator<'_>, round: usize, t_s: f64, counter: &mut dyn FnMut() -> u64) -> EstimateEvent {
+    let c0 = counter();
+    let result = est.estimate(t_s);
+    let instructions = counter().saturating_sub(c0);
+    EstimateEvent {
+        round,
+        t_s,
+        result,
+        instructions,
+    }
 }
 
 /// Writes the line the QEMU run prints for an estimate: time, angles (deg), cost, channels used, shadow, which

@@ -21,9 +21,8 @@ const SHADOW_ENTRY_S: f64 = 1300.0;
 const TRANSITION_S: f64 = 2.0 * (demo::PASS_FUTURE_STEPS as f64 + 1.0);
 
 fn host_run() -> (Vec<String>, Vec<EstimateEvent>, demo::EstimatorSummary) {
-    let mut slot = None;
-    demo::case2_estimator_into(&mut slot).unwrap();
-    let est = slot.as_mut().unwrap();
+    let mut slots = [None; demo::CHANNELS];
+    let est = &mut demo::case2_estimator(&mut slots).unwrap();
     let mut lines = Vec::new();
     let mut events = Vec::new();
     let summary = demo::run_estimator(est, &mut || 0, &mut |e| {

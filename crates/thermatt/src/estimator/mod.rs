@@ -48,7 +48,8 @@ use crate::attitude::{
     MAX_SENSORS,
 };
 use crate::epoch::EpochError;
-use crate::flux::{FluxError, Plate};
+use crate::flux::quadrature::NODES;
+use crate::flux::{EpochContext, FluxError, Plate};
 use crate::frames::Attitude;
 use crate::ihcp::{BeckConfig, Flags, IhcpError, Sample};
 use crate::orbit::OrbitError;
@@ -326,7 +327,7 @@ impl<T: RealField + Copy> Estimate<T> {
 /// Errors of the estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EstimatorError {
-    /// More channels than [`MAX_CHANNELS`].
+    /// More channels than the estimator's capacity (at most [`MAX_CHANNELS`]).
     TooManyChannels {
         /// The capacity.
         max: usize,
@@ -433,9 +434,24 @@ struct Previous<T> {
 }
 
 /// The estimator: channels, epoch provider, solver configuration and restart RNG. See the module docs.
+///
+/// Two capacities are parameters, so that a microcontroller build pays only for what it uses:
+/// * `Q`, the quadrature-table capacity of the per-estimate flux context ([`EpochContext<T, Q>`]): the default
+///   [`NODES`] supports both albedo models; `Q = 0` builds a [`CompactEpochContext`](crate::flux::CompactEpochContext)
+///   (a few hundred bytes of stack instead of ≈ 6 KB in f32) and supports [`AlbedoModel::Dissertation`] only —
+///   asking it for [`AlbedoModel::Quadrature`] makes every estimate fail with
+///   [`EstimatorError::Flux`]`(`[`FluxError::QuadratureUnavailable`]`)`.
+/// * `C`, the storage of the channel slots: anything that lends a slice of `Option<Channel<T>>` (at most
+///   [`MAX_CHANNELS`] of them are used). The default is an array of [`MAX_CHANNELS`] slots inside the estimator
+///   ([`Estimator::new`]). Each slot holds a [`Channel`] (≈ 1.7 KB in f32), so a microcontroller passes a
+///   `&mut [Option<Channel<T>>; 6]` in static storage to [`Estimator::with_storage`]: the slots are cleared in
+///   place, and the estimator itself is then a few hundred bytes, so that building it by value costs no stack.
+///
+/// [`AlbedoModel::Dissertation`]: crate::flux::AlbedoModel::Dissertation
+/// [`AlbedoModel::Quadrature`]: crate::flux::AlbedoModel::Quadrature
 #[derive(Debug, Clone)]
-pub struct Estimator<T, R> {
-    channels: [Option<Channel<T>>; MAX_CHANNELS],
+pub struct Estimator<T, R, const Q: usize = NODES, C = [Option<Channel<T>>; MAX_CHANNELS]> {
+    channels: C,
     count: usize,
     provider: EpochProvider,
     config: EstimatorConfig<T>,
@@ -449,10 +465,27 @@ fn to_f64<T: RealField + Copy>(x: T) -> f64 {
 }
 
 impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
-    /// An estimator without channels; add them with [`Estimator::add_channel`].
+    /// An estimator without channels, with the full flux context and [`MAX_CHANNELS`] slots of its own; add
+    /// channels with [`Estimator::add_channel`].
     pub fn new(provider: EpochProvider, config: EstimatorConfig<T>, rng: R) -> Self {
+        Self::with_storage([None; MAX_CHANNELS], provider, config, rng)
+    }
+}
+
+impl<T, R, const Q: usize, C> Estimator<T, R, Q, C>
+where
+    T: RealField + Copy,
+    R: RngCore,
+    C: AsRef<[Option<Channel<T>>]> + AsMut<[Option<Channel<T>>]>,
+{
+    /// An estimator without channels whose channel slots live in `channels` (e.g. a `&mut` array in static
+    /// storage); every slot is cleared in place. Add channels with [`Estimator::add_channel`].
+    pub fn with_storage(mut channels: C, provider: EpochProvider, config: EstimatorConfig<T>, rng: R) -> Self {
+        for slot in channels.as_mut() {
+            *slot = None;
+        }
         Estimator {
-            channels: [None; MAX_CHANNELS],
+            channels,
             count: 0,
             provider,
             config,
@@ -471,13 +504,21 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         beck: BeckConfig,
     ) -> Result<usize, EstimatorError> {
         let index = self.count;
+        let max = self.capacity();
         let slot = self
             .channels
+            .as_mut()
             .get_mut(index)
-            .ok_or(EstimatorError::TooManyChannels { max: MAX_CHANNELS })?;
+            .filter(|_| index < max)
+            .ok_or(EstimatorError::TooManyChannels { max })?;
         *slot = Some(Channel::new(spec, normal_body, beck)?);
         self.count += 1;
         Ok(index)
+    }
+
+    /// The channel capacity: the storage's slots, but at most [`MAX_CHANNELS`].
+    pub fn capacity(&self) -> usize {
+        self.channels.as_ref().len().min(MAX_CHANNELS)
     }
 
     /// Number of channels.
@@ -487,7 +528,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
 
     /// A channel.
     pub fn channel(&self, index: usize) -> Option<&Channel<T>> {
-        self.channels.get(index).and_then(Option::as_ref)
+        self.channels.as_ref().get(index).and_then(Option::as_ref)
     }
 
     /// The configuration.
@@ -511,6 +552,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let health = self.config.health;
         let ch = self
             .channels
+            .as_mut()
             .get_mut(index)
             .and_then(Option::as_mut)
             .ok_or(EstimatorError::NoSuchChannel { index, count })?;
@@ -550,6 +592,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let mut n = 0usize;
         for t in self
             .channels
+            .as_ref()
             .iter()
             .flatten()
             .filter_map(|c| c.health().last_accepted_t_s)
@@ -576,6 +619,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         };
         let t = self
             .channels
+            .as_ref()
             .iter()
             .flatten()
             .filter(live)
@@ -586,6 +630,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         }
         let any = self
             .channels
+            .as_ref()
             .iter()
             .flatten()
             .filter_map(Channel::newest_estimate_t_s)
@@ -604,8 +649,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         if !t_s.is_finite() {
             return Err(EstimatorError::NonFiniteTime { t_s });
         }
-        let geometry = self.provider.geometry(t_s)?;
-        let ctx = self.provider.context::<T>(&geometry)?;
+        let (ctx, in_shadow) = self.epoch(t_s)?;
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
 
@@ -614,7 +658,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let mut sigma = [zero; MAX_CHANNELS];
         let mut exclusions: [Option<Exclusion>; MAX_CHANNELS] = [None; MAX_CHANNELS];
         let mut used = ChannelMask::default();
-        for (m, slot) in self.channels.iter_mut().enumerate().take(self.count) {
+        for (m, slot) in self.channels.as_mut().iter_mut().enumerate().take(self.count) {
             let Some(ch) = slot.as_mut() else { continue };
             match ch.align(t_s, newest, &health) {
                 Aligned::Flux(q, s) => {
@@ -636,7 +680,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
 
         let warm = self.previous.filter(|p| {
             let gap = t_s - p.t_s;
-            gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || geometry.in_shadow)
+            gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || in_shadow)
         });
         let warm_start = warm.map(|p| [p.attitude]);
         let mut run = self.solve_subset(
@@ -651,45 +695,16 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
         // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
         if health.outlier_sigma > 0.0 && used.count() > 3 {
-            let (worst, total) = self.worst_z(&run, used, &measured, &sigma);
-            let k2 = health.outlier_sigma * health.outlier_sigma;
-            if worst > health.outlier_sigma || total > k2 {
-                let starts = [
-                    warm.map_or(run.solution_attitude, |p| p.attitude),
-                    run.solution_attitude,
-                ];
-                let mut best: Option<(usize, f64, Run<T>)> = None;
-                for m in (0..self.count).filter(|&m| used.contains(m)) {
-                    let mut fewer = used;
-                    fewer.0 &= !(1u16 << m);
-                    if !(span(self.plates(fewer).as_slice(), fewer.count()) > SPAN_TOLERANCE) {
-                        continue;
-                    }
-                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &exclusions, &starts, false) else {
-                        continue;
-                    };
-                    run.descents += r2.descents;
-                    run.evaluations += r2.evaluations;
-                    let (z, t2) = self.worst_z(&r2, fewer, &measured, &sigma);
-                    if z <= health.outlier_sigma && best.as_ref().is_none_or(|(_, bt, _)| t2 < *bt) {
-                        best = Some((m, t2, r2));
-                    }
-                }
-                if let Some((m, t2, r2)) = best {
-                    // Accept only a clear improvement: the rest fits within its uncertainty and the normalised
-                    // cost falls fourfold.
-                    if t2 * 4.0 < total {
-                        let (descents, evaluations) = (run.descents, run.evaluations);
-                        run = r2;
-                        run.descents = descents;
-                        run.evaluations = evaluations;
-                        used.0 &= !(1u16 << m);
-                        if let Some(e) = exclusions.get_mut(m) {
-                            *e = Some(Exclusion::Outlier);
-                        }
-                    }
-                }
-            }
+            let warm_attitude = warm.map(|p| p.attitude);
+            self.outlier_round(
+                &ctx,
+                &mut run,
+                &mut used,
+                &measured,
+                &sigma,
+                &mut exclusions,
+                warm_attitude,
+            );
         }
 
         let sol = run.solution;
@@ -727,7 +742,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             exclusions,
             observability: sol.observability,
             determined: sol.determined,
-            in_shadow: geometry.in_shadow,
+            in_shadow,
             ambiguous: sol.ambiguous,
             candidates: sol.candidates,
             candidate_count: sol.candidate_count,
@@ -741,6 +756,74 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             descents: run.descents,
             evaluations: run.evaluations,
         })
+    }
+
+    /// The epoch at `t_s`: the flux context and whether the spacecraft is in shadow. Not inlined, so that the
+    /// f64 orbit, Sun and geometry temporaries are off the stack before the solve (a microcontroller's budget).
+    #[inline(never)]
+    fn epoch(&self, t_s: f64) -> Result<(EpochContext<T, Q>, bool), EstimatorError> {
+        let geometry = self.provider.geometry(t_s)?;
+        let ctx = self.provider.context_with_capacity::<T, Q>(&geometry)?;
+        Ok((ctx, geometry.in_shadow))
+    }
+
+    /// The outlier round of [`Estimator::estimate`] (see [`HealthConfig::outlier_sigma`]): when a residual of
+    /// `run` is far outside its uncertainty, re-solves with each used channel left out once and keeps the subset
+    /// whose fit is consistent, marking the channel left out an outlier. Not inlined, so that its re-solves'
+    /// state is on the stack only when the test fires.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn outlier_round(
+        &mut self,
+        ctx: &EpochContext<T, Q>,
+        run: &mut Run<T>,
+        used: &mut ChannelMask,
+        measured: &[T; MAX_CHANNELS],
+        sigma: &[T; MAX_CHANNELS],
+        exclusions: &mut [Option<Exclusion>; MAX_CHANNELS],
+        warm_attitude: Option<Attitude<T>>,
+    ) {
+        let health = self.config.health;
+        let (worst, total) = self.worst_z(run, *used, measured, sigma);
+        let k2 = health.outlier_sigma * health.outlier_sigma;
+        if !(worst > health.outlier_sigma || total > k2) {
+            return;
+        }
+        let starts = [warm_attitude.unwrap_or(run.solution_attitude), run.solution_attitude];
+        let mut best: Option<(usize, f64, Run<T>)> = None;
+        for m in (0..self.count).filter(|&m| used.contains(m)) {
+            let mut fewer = *used;
+            fewer.0 &= !(1u16 << m);
+            let Some((plates, n)) = self.plates(fewer) else {
+                continue;
+            };
+            if !(span(plates.get(..n).unwrap_or(&[]), n) > SPAN_TOLERANCE) {
+                continue;
+            }
+            let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false) else {
+                continue;
+            };
+            run.descents += r2.descents;
+            run.evaluations += r2.evaluations;
+            let (z, t2) = self.worst_z(&r2, fewer, measured, sigma);
+            if z <= health.outlier_sigma && best.as_ref().is_none_or(|(_, bt, _)| t2 < *bt) {
+                best = Some((m, t2, r2));
+            }
+        }
+        if let Some((m, t2, r2)) = best {
+            // Accept only a clear improvement: the rest fits within its uncertainty and the normalised cost falls
+            // fourfold.
+            if t2 * 4.0 < total {
+                let (descents, evaluations) = (run.descents, run.evaluations);
+                *run = r2;
+                run.descents = descents;
+                run.evaluations = evaluations;
+                used.0 &= !(1u16 << m);
+                if let Some(e) = exclusions.get_mut(m) {
+                    *e = Some(Exclusion::Outlier);
+                }
+            }
+        }
     }
 
     /// The largest normalised residual |r_m| / s_m of a run over the channels in `mask` and the sum of their
@@ -767,54 +850,51 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         (worst, total)
     }
 
-    /// The plates of the channels in `mask`, packed in channel order.
-    fn plates(&self, mask: ChannelMask) -> PackedPlates<T> {
-        let mut out = PackedPlates {
-            plates: [None; MAX_CHANNELS],
-            len: 0,
-        };
-        for (m, ch) in self.channels.iter().enumerate().take(self.count) {
-            if let (true, Some(ch)) = (mask.contains(m), ch) {
-                if let Some(slot) = out.plates.get_mut(out.len) {
-                    *slot = Some(*ch.plate());
-                    out.len += 1;
-                }
+    /// The plates of the channels in `mask`, packed in channel order, and their number (`None` for an empty
+    /// set); the slots after them repeat the first and are never used.
+    fn plates(&self, mask: ChannelMask) -> Option<([Plate<T>; MAX_CHANNELS], usize)> {
+        let mut selected = self
+            .channels
+            .as_ref()
+            .iter()
+            .enumerate()
+            .take(self.count)
+            .filter_map(|(m, ch)| ch.as_ref().filter(|_| mask.contains(m)).map(Channel::plate));
+        let first = *selected.next()?;
+        let mut out = [first; MAX_CHANNELS];
+        let mut n = 1usize;
+        for p in selected {
+            if let Some(slot) = out.get_mut(n) {
+                *slot = *p;
+                n += 1;
             }
         }
-        out
+        Some((out, n))
     }
 
     fn solve_subset(
         &mut self,
-        ctx: &crate::flux::EpochContext<T>,
+        ctx: &EpochContext<T, Q>,
         mask: ChannelMask,
         measured: &[T; MAX_CHANNELS],
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         starts: &[Attitude<T>],
         cold: bool,
     ) -> Result<Run<T>, EstimatorError> {
-        let packed = self.plates(mask);
-        let n = packed.len;
-        let smallest = span(packed.as_slice(), n);
-        if n < 3 || !(smallest > SPAN_TOLERANCE) {
-            return Err(EstimatorError::NotEnoughSensors {
-                usable: n,
-                smallest_eigenvalue: if n < 3 { 0.0 } else { smallest },
-                exclusions: *exclusions,
-            });
-        }
-        let Some(filler) = packed.plates.first().copied().flatten() else {
+        let Some((plates, n)) = self.plates(mask) else {
             return Err(EstimatorError::NotEnoughSensors {
                 usable: 0,
                 smallest_eigenvalue: 0.0,
                 exclusions: *exclusions,
             });
         };
-        let mut plates = [filler; MAX_CHANNELS];
-        for (slot, p) in plates.iter_mut().zip(packed.as_slice()) {
-            if let Some(p) = p {
-                *slot = *p;
-            }
+        let smallest = span(plates.get(..n).unwrap_or(&[]), n);
+        if n < 3 || !(smallest > SPAN_TOLERANCE) {
+            return Err(EstimatorError::NotEnoughSensors {
+                usable: n,
+                smallest_eigenvalue: if n < 3 { 0.0 } else { smallest },
+                exclusions: *exclusions,
+            });
         }
         let mut q = [T::zero(); MAX_CHANNELS];
         let mut k = 0usize;
@@ -871,18 +951,6 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
     }
 }
 
-/// Plates of a channel subset, packed.
-struct PackedPlates<T> {
-    plates: [Option<Plate<T>>; MAX_CHANNELS],
-    len: usize,
-}
-
-impl<T: Copy> PackedPlates<T> {
-    fn as_slice(&self) -> &[Option<Plate<T>>] {
-        self.plates.get(..self.len).unwrap_or(&[])
-    }
-}
-
 /// One solve over a subset.
 struct Run<T> {
     solution: crate::attitude::Solution<T>,
@@ -895,18 +963,21 @@ struct Run<T> {
     evaluations: usize,
 }
 
-/// The smallest eigenvalue of Σ N Nᵀ over the plates (f64).
-fn span<T: RealField + Copy>(plates: &[Option<Plate<T>>], n: usize) -> f64 {
+/// The smallest eigenvalue of Σ N Nᵀ over the plates, computed in `T` (as the attitude problem's own check: on
+/// an FPU without double precision an f64 eigen-solve would cost more than a warm descent) and reported as f64.
+fn span<T: RealField + Copy>(plates: &[Plate<T>], n: usize) -> f64 {
     if n < 3 {
         return 0.0;
     }
-    let mut s = Matrix3::<f64>::zeros();
-    for p in plates.iter().flatten() {
+    let mut s = Matrix3::<T>::zeros();
+    for p in plates {
         let v = p.normal_body();
-        let v = Vector3::new(to_f64(v.x), to_f64(v.y), to_f64(v.z));
         s += v * v.transpose();
     }
-    s.symmetric_eigenvalues().iter().fold(f64::INFINITY, |a, &b| a.min(b))
+    s.symmetric_eigenvalues()
+        .iter()
+        .map(|&e| to_f64(e))
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]

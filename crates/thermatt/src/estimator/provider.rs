@@ -6,8 +6,11 @@
 
 use super::EstimatorError;
 use crate::epoch::EpochGeometry;
+use crate::flux::quadrature::NODES;
 use crate::flux::{AlbedoModel, EpochContext, FluxEnvironment};
-use crate::orbit::{KeplerOrbit, OrbitState, TleOrbit};
+#[cfg(feature = "tle")]
+use crate::orbit::TleOrbit;
+use crate::orbit::{KeplerOrbit, OrbitState};
 use crate::planet::Planet;
 use crate::sun::{FluxDistance, SunModel};
 use crate::time::UtcEpoch;
@@ -28,7 +31,8 @@ pub enum OrbitSource {
         /// Time since the ascending node at estimator time 0 (s).
         time_since_node_at_zero_s: f64,
     },
-    /// A TLE propagated by SGP4.
+    /// A TLE propagated by SGP4 (cargo feature `tle`, on by default).
+    #[cfg(feature = "tle")]
     Tle {
         /// The TLE.
         orbit: TleOrbit,
@@ -82,6 +86,7 @@ impl EpochProvider {
             } => orbit
                 .state_at_time_since_node(time_since_node_at_zero_s + t_s)
                 .map_err(EstimatorError::Orbit),
+            #[cfg(feature = "tle")]
             OrbitSource::Tle { orbit, epoch_at_zero } => {
                 let minutes = (epoch_at_zero.seconds_since(&orbit.epoch()) + t_s) / 60.0;
                 orbit
@@ -113,8 +118,19 @@ impl EpochProvider {
             .map_err(EstimatorError::Epoch)
     }
 
-    /// The flux models' context for a geometry, in precision `T`.
+    /// The flux models' context for a geometry, in precision `T` (the full context: either albedo model).
     pub fn context<T: RealField + Copy>(&self, g: &EpochGeometry) -> Result<EpochContext<T>, EstimatorError> {
+        self.context_with_capacity::<T, NODES>(g)
+    }
+
+    /// The flux models' context for a geometry, in precision `T`, with quadrature-table capacity `Q`;
+    /// [`FluxError::QuadratureUnavailable`](crate::flux::FluxError::QuadratureUnavailable) when the albedo model
+    /// needs a table that `Q` cannot hold ([`AlbedoModel::Quadrature`] with `Q = 0`, the
+    /// [`CompactEpochContext`](crate::flux::CompactEpochContext)).
+    pub fn context_with_capacity<T: RealField + Copy, const Q: usize>(
+        &self,
+        g: &EpochGeometry,
+    ) -> Result<EpochContext<T, Q>, EstimatorError> {
         let env =
             FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2).with_albedo_model(self.albedo_model);
         EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).map_err(EstimatorError::Flux)

@@ -22,7 +22,8 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hio};
-use thermatt_firmware::demo::{self, FwEstimator};
+use thermatt::estimator::Channel;
+use thermatt_firmware::demo::{self, ChannelSlots, FwEstimator};
 
 /// Paint word for the stack high-water mark.
 const PAINT: u32 = 0xA5A5_5A5A;
@@ -33,9 +34,10 @@ const NS_PER_TICK: u64 = 40;
 
 static WRAPS: AtomicU32 = AtomicU32::new(0);
 
-/// Big state lives in static storage: the end-to-end estimator (≈ 27 KB).
-/// Uninitialised (in .bss, so no initial image in flash); `main` writes `None` into each before use.
-static mut ESTIMATOR: MaybeUninit<Option<FwEstimator>> = MaybeUninit::uninit();
+/// Big state lives in static storage: the estimator's six channel slots (≈ 10 KB; the estimator itself, a few
+/// hundred bytes, is on the stack). Uninitialised (in .bss, so no initial image in flash); `main` writes `None`
+/// into each slot before use.
+static mut SLOTS: MaybeUninit<ChannelSlots> = MaybeUninit::uninit();
 
 #[exception]
 fn SysTick() {
@@ -173,22 +175,25 @@ fn main() -> ! {
 
     mark(&mut out, "start");
 
-    // SAFETY: the only reference to ESTIMATOR, taken once here (no interrupt handler touches it); it is
-    // initialised (to None) before the reference is formed.
-    let est = unsafe {
-        let p = core::ptr::addr_of_mut!(ESTIMATOR).cast::<Option<FwEstimator>>();
-        p.write(None);
-        &mut *p
+    // SAFETY: the only reference to SLOTS, taken once here (no interrupt handler touches it); every element is
+    // initialised (to None, one slot at a time, so no temporary array) before the reference is formed.
+    let slots = unsafe {
+        let p = core::ptr::addr_of_mut!(SLOTS).cast::<Option<Channel<f32>>>();
+        for i in 0..demo::CHANNELS {
+            p.add(i).write(None);
+        }
+        &mut *core::ptr::addr_of_mut!(SLOTS).cast::<ChannelSlots>()
     };
-    phase_estimator(&mut out, &mut line, est);
+    phase_estimator(&mut out, &mut line, slots);
     mark(&mut out, "estimator");
 
     let (_, size) = stack_high_water();
     let used = PEAK.load(Ordering::Relaxed);
     let _ = write!(
         line,
-        "stack used_bytes={used} region_bytes={size} estimator_bytes={}",
-        core::mem::size_of::<FwEstimator>()
+        "stack used_bytes={used} region_bytes={size} estimator_bytes={} slots_bytes={}",
+        core::mem::size_of::<FwEstimator<'static>>(),
+        core::mem::size_of::<ChannelSlots>()
     );
     line.emit(&mut out);
     let _ = writeln!(out, "result ok");
@@ -200,22 +205,16 @@ fn main() -> ! {
 /// The real pipeline: emulated MAX31856 chips → driver → acquisition → `Estimator<f32>`, one line per estimate
 /// with its instruction count.
 #[inline(never)]
-fn phase_estimator(out: &mut hio::HostStream, line: &mut Line, slot: &mut Option<FwEstimator>) {
-    if let Err(e) = demo::case2_estimator_into(slot) {
-        fail(out, &e);
-    }
-    mark(out, "estimator_init");
-    let Some(est) = slot.as_mut() else {
-        fail(out, &"estimator");
+fn phase_estimator(out: &mut hio::HostStream, line: &mut Line, slots: &mut ChannelSlots) {
+    let mut est = match demo::case2_estimator(slots) {
+        Ok(est) => est,
+        Err(e) => fail(out, &e),
     };
+    let est = &mut est;
+    mark(out, "estimator_init");
     let mut counter = || ticks() * NS_PER_TICK;
     let (summary, insn) = instructions(|| {
-        let mut print = |e: &demo::EstimateEvent| {
-            let mut l = Line::new();
-            let _ = demo::write_estimate_line(&mut l, e);
-            let _ = write!(l, " instructions={}", e.instructions);
-            l.emit(out);
-        };
+        let mut print = |e: &demo::EstimateEvent| print_estimate(out, e);
         demo::run_estimator(est, &mut counter, &mut print)
     });
     let summary = match summary {
@@ -235,6 +234,16 @@ fn phase_estimator(out: &mut hio::HostStream, line: &mut Line, slot: &mut Option
         insn
     );
     line.emit(out);
+}
+
+/// Prints one estimate line. Not inlined, so that the formatting's stack frames are never live at the same time
+/// as the estimate's.
+#[inline(never)]
+fn print_estimate(out: &mut hio::HostStream, e: &demo::EstimateEvent) {
+    let mut l = Line::new();
+    let _ = demo::write_estimate_line(&mut l, e);
+    let _ = write!(l, " instructions={}", e.instructions);
+    l.emit(out);
 }
 
 #[panic_handler]
