@@ -82,16 +82,50 @@ fn case2_window(manifest: &std::path::Path, out: &mut String) {
     writeln!(out, "pub const CASE2_WINDOW_START_S: u32 = {};", times[0]).unwrap();
     writeln!(out, "/// Sample interval of the case-2 window (µs).").unwrap();
     writeln!(out, "pub const CASE2_WINDOW_DT_US: u64 = 1_000_000;").unwrap();
+    // Keyframe + delta encoding (lossless, half the flash of i16): every KEY_EVERY-th sample is stored whole, the
+    // others as an i8 step from the previous sample.
+    let key_every = 64usize;
+    let mut keys: Vec<Vec<i16>> = Vec::new();
+    let mut deltas: Vec<Vec<i8>> = Vec::new();
+    for col in &cols {
+        let mut k = Vec::new();
+        let mut d = Vec::new();
+        for (i, &c) in col.iter().enumerate() {
+            if i % key_every == 0 {
+                k.push(c);
+                d.push(0i8);
+            } else {
+                let step = i32::from(c) - i32::from(col[i - 1]);
+                d.push(i8::try_from(step).unwrap_or_else(|_| panic!("step {step} at {i} does not fit an i8")));
+            }
+        }
+        keys.push(k);
+        deltas.push(d);
+    }
+    writeln!(out, "/// Keyframe spacing of the case-2 window's encoding (samples).").unwrap();
+    writeln!(out, "pub const CASE2_WINDOW_KEY_EVERY: usize = {key_every};").unwrap();
     writeln!(
         out,
-        "/// Plate temperatures (0.01 °C) of the case-2 window, per plate (+X +Y +Z −X −Y −Z)."
+        "/// Plate temperatures (0.01 °C) of the case-2 window at every keyframe, per plate (+X +Y +Z −X −Y −Z)."
     )
     .unwrap();
     writeln!(
         out,
-        "pub static CASE2_WINDOW_CENTI_C: [[i16; {}]; 6] = {:?};",
+        "pub static CASE2_WINDOW_KEYS: [[i16; {}]; 6] = {:?};",
+        keys[0].len(),
+        keys
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "/// Steps (0.01 °C) from the previous sample of the case-2 window (0 at keyframes), per plate."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "pub static CASE2_WINDOW_DELTAS: [[i8; {}]; 6] = {:?};",
         times.len(),
-        cols
+        deltas
     )
     .unwrap();
 }

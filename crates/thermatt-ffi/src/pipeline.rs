@@ -37,6 +37,9 @@ fn estimator_status(e: EstimatorError) -> S {
         EstimatorError::Epoch(_) => S::BadGeometry,
         EstimatorError::Flux(_) | EstimatorError::Ihcp(_) => S::OutOfRange,
         EstimatorError::Attitude(_) | EstimatorError::NonFiniteOutput => S::SolverFailed,
+        // The FFI builds the core with `smart-policy`, so this is never returned; a policy the build lacks is a
+        // configuration out of range.
+        EstimatorError::PolicyUnavailable { .. } => S::OutOfRange,
     }
 }
 

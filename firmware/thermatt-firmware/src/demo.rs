@@ -88,13 +88,18 @@ impl fmt::Display for DemoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DemoError::Ihcp(e) => write!(f, "ihcp: {e}"),
-            DemoError::Orbit(e) => write!(f, "orbit: {e:?}"),
-            DemoError::Sun(e) => write!(f, "sun: {e:?}"),
-            DemoError::Epoch(e) => write!(f, "epoch: {e:?}"),
+            // `Display`, not `Debug`, throughout: the derived `Debug` of the core's error types would link
+            // ≈ 5 KB of formatting code into the firmware.
+            DemoError::Orbit(e) => write!(f, "orbit: {e}"),
+            DemoError::Sun(e) => write!(f, "sun: {e}"),
+            DemoError::Epoch(e) => write!(f, "epoch: {e}"),
             DemoError::Flux(e) => write!(f, "flux: {e}"),
-            DemoError::Frames(e) => write!(f, "frames: {e:?}"),
+            DemoError::Frames(e) => write!(f, "frames: {e}"),
             DemoError::Attitude(e) => write!(f, "attitude: {e}"),
-            DemoError::Driver(e) => write!(f, "MAX31856: {e:?}"),
+            DemoError::Driver(max31856::Error::NotReady { cr0 }) => {
+                write!(f, "MAX31856: conversion not done (CR0 {cr0:#04x})")
+            }
+            DemoError::Driver(max31856::Error::Comm(e)) => match *e {},
             DemoError::Estimator(e) => write!(f, "estimator: {e}"),
             DemoError::Channels => f.write_str("front-end array incomplete"),
         }

@@ -54,28 +54,70 @@ impl DelayNs for SimDelay<'_> {
     }
 }
 
+/// How a trace's samples (0.01 °C) are stored.
+#[derive(Debug, Clone, Copy)]
+pub enum Samples {
+    /// Every sample whole.
+    Whole(&'static [i16]),
+    /// Every `key_every`-th sample whole in `keys`, each other one as its i8 step from the previous sample in
+    /// `deltas` (one entry per sample, 0 at keyframes): half the flash, lossless (`build.rs` checks that every
+    /// step fits).
+    Delta {
+        /// Keyframe spacing (samples).
+        key_every: usize,
+        /// The keyframes.
+        keys: &'static [i16],
+        /// The steps.
+        deltas: &'static [i8],
+    },
+}
+
+impl Samples {
+    /// Sample `i` (0.01 °C); `None` past the end.
+    pub fn get(&self, i: usize) -> Option<i16> {
+        match *self {
+            Samples::Whole(s) => s.get(i).copied(),
+            Samples::Delta {
+                key_every,
+                keys,
+                deltas,
+            } => {
+                let k = i.checked_div(key_every)?;
+                let key = *keys.get(k)?;
+                let steps = deltas.get(k * key_every + 1..=i)?;
+                Some(steps.iter().fold(key, |v, &d| v.wrapping_add(i16::from(d))))
+            }
+        }
+    }
+}
+
 /// A temperature trace sampled every `dt_us`, in 0.01 °C.
 #[derive(Debug, Clone, Copy)]
 pub struct Trace {
     /// Sample interval (µs).
     pub dt_us: u64,
     /// Temperatures (0.01 °C).
-    pub centi_c: &'static [i16],
+    pub samples: Samples,
 }
 
 impl Trace {
     /// The ДРТП-1 orbit trace of `fixtures/ihcp/drtp1_orbit.csv` (5 s steps, sunlit and eclipse arcs).
     pub const DRTP1_ORBIT: Trace = Trace {
         dt_us: DRTP1_ORBIT_DT_US,
-        centi_c: &DRTP1_ORBIT_CENTI_C,
+        samples: Samples::Whole(&DRTP1_ORBIT_CENTI_C),
     };
 
     /// Plate `plate` (0–5: +X +Y +Z −X −Y −Z) of the six-sensor case-2 window (`firmware/data/case2_window.csv`,
     /// 1 s steps from pass time [`Trace::CASE2_WINDOW_START_S`] = 0: sunlit, then the shadow entry at 1300 s).
     pub fn case2_window(plate: usize) -> Option<Trace> {
-        CASE2_WINDOW_CENTI_C.get(plate).map(|col| Trace {
+        let (keys, deltas) = (CASE2_WINDOW_KEYS.get(plate)?, CASE2_WINDOW_DELTAS.get(plate)?);
+        Some(Trace {
             dt_us: CASE2_WINDOW_DT_US,
-            centi_c: col,
+            samples: Samples::Delta {
+                key_every: CASE2_WINDOW_KEY_EVERY,
+                keys,
+                deltas,
+            },
         })
     }
 
@@ -87,7 +129,7 @@ impl Trace {
     /// The temperature (°C) at `t_us`, `offset` samples into the trace (sample and hold); `None` past its end.
     pub fn celsius_at(&self, t_us: u64, offset: usize) -> Option<f32> {
         let i = usize::try_from(t_us / self.dt_us.max(1)).ok()?.checked_add(offset)?;
-        self.centi_c.get(i).map(|&c| f32::from(c) * 0.01)
+        self.samples.get(i).map(|c| f32::from(c) * 0.01)
     }
 }
 

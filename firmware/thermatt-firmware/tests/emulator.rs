@@ -53,3 +53,29 @@ fn continuous_mode_follows_the_trace_and_reports_an_open_circuit() {
     let r = dev.read(&mut delay).unwrap();
     assert!(r.faults.contains(Faults::OPEN) && r.faults.invalidates_reading());
 }
+
+/// The compiled-in case-2 window (keyframes + i8 steps) decodes to exactly the values of
+/// `firmware/data/case2_window.csv`, sample by sample, and ends where the file ends.
+#[test]
+fn case2_window_decodes_to_the_csv() {
+    let csv = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/case2_window.csv")).unwrap();
+    let rows: Vec<Vec<i64>> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() >= 1000, "{} rows", rows.len());
+    for plate in 0..6 {
+        let trace = Trace::case2_window(plate).unwrap();
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(
+                trace.samples.get(i).map(i64::from),
+                Some(row[plate + 1]),
+                "plate {plate} sample {i}"
+            );
+        }
+        assert_eq!(trace.samples.get(rows.len()), None, "plate {plate} runs past the file");
+    }
+    assert!(Trace::case2_window(6).is_none());
+}

@@ -43,9 +43,11 @@ mod provider;
 pub use channel::{Channel, ChannelHealth, HISTORY};
 pub use provider::{EpochProvider, OrbitSource, SunSource};
 
+#[cfg(feature = "smart-policy")]
+use crate::attitude::solve;
 use crate::attitude::{
-    solve, AttitudeError, Candidate, Observability, PlateModel, Problem, RestartConfig, StopReason, MAX_CANDIDATES,
-    MAX_SENSORS,
+    solve_faithful, AttitudeError, Candidate, Observability, PlateModel, Policy, Problem, RestartConfig, StopReason,
+    MAX_CANDIDATES, MAX_SENSORS,
 };
 use crate::epoch::EpochError;
 use crate::flux::quadrature::NODES;
@@ -376,6 +378,12 @@ pub enum EstimatorError {
     Attitude(AttitudeError),
     /// The solve produced a non-finite attitude or cost (never expected; guards the no-NaN contract).
     NonFiniteOutput,
+    /// The solver policy is not built in: [`Policy::Smart`] needs the cargo feature `smart-policy` (on by
+    /// default), which a small firmware may leave off to save the initializer's flash.
+    PolicyUnavailable {
+        /// The policy asked for.
+        policy: Policy,
+    },
 }
 
 impl fmt::Display for EstimatorError {
@@ -418,6 +426,13 @@ impl fmt::Display for EstimatorError {
             EstimatorError::Ihcp(e) => write!(f, "inverse heat conduction: {e}"),
             EstimatorError::Attitude(e) => write!(f, "attitude solver: {e}"),
             EstimatorError::NonFiniteOutput => f.write_str("the solve produced a non-finite result"),
+            EstimatorError::PolicyUnavailable { policy } => {
+                let name = match policy {
+                    Policy::Faithful => "faithful",
+                    Policy::Smart { .. } => "smart",
+                };
+                write!(f, "solver policy {name} not built in (cargo feature `smart-policy`)")
+            }
         }
     }
 }
@@ -917,7 +932,14 @@ where
         } else {
             self.config.warm_restarts
         };
-        let mut solution = solve(&problem, &cfg, starts, &mut self.rng).map_err(EstimatorError::Attitude)?;
+        let solved = match cfg.policy {
+            Policy::Faithful => solve_faithful(&problem, &cfg, starts, &mut self.rng),
+            #[cfg(feature = "smart-policy")]
+            Policy::Smart { .. } => solve(&problem, &cfg, starts, &mut self.rng),
+            #[cfg(not(feature = "smart-policy"))]
+            Policy::Smart { .. } => return Err(EstimatorError::PolicyUnavailable { policy: cfg.policy }),
+        };
+        let mut solution = solved.map_err(EstimatorError::Attitude)?;
         let mut continuity = false;
         if let (true, true, Some(prev)) = (self.config.prefer_continuity, solution.ambiguous, starts.first()) {
             let floor = cfg.ambiguity_floor_w2_m4 * nalgebra::convert::<f64, T>(n as f64);
