@@ -394,25 +394,7 @@ pub fn run_estimator(
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> Result<EstimatorSummary, DemoError> {
     let clock = SimClock::new();
-    let config = Config {
-        thermocouple: TcType::K,
-        averaging: Averaging::One,
-        filter: MainsFilter::Hz50,
-        open_circuit: OpenCircuitDetection::Enabled,
-    };
-    let mut devices = heapless::Vec::<_, CHANNELS>::new();
-    for c in 0..CHANNELS {
-        let trace = Trace::case2_window(c).ok_or(DemoError::Channels)?;
-        let mut dev = Max31856::new(EmulatedMax31856::new(&clock, trace, 0, COLD_JUNCTION_C));
-        dev.configure(config)?;
-        let dev = dev.into_continuous().map_err(|e| e.error)?;
-        if devices.push(dev).is_err() {
-            break;
-        }
-    }
-    let Ok(mut front_ends) = devices.into_array::<CHANNELS>() else {
-        return Err(DemoError::Channels);
-    };
+    let mut front_ends = case2_front_ends(&clock)?;
     let mut sink = EstimatorSink {
         estimator: est,
         t0_s: f64::from(Trace::CASE2_WINDOW_START_S),
@@ -427,10 +409,8 @@ pub fn run_estimator(
         summary.channel_errors += poll(&mut acq, &mut front_ends, &mut clk, &mut delay, &mut sink);
         if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
             if let Some(t) = sink.estimator.aligned_time() {
-                let event = estimate_at(sink.estimator, k, t, counter);
                 summary.estimates += 1;
-                summary.failed += u32::from(event.result.is_err());
-                report(&event);
+                summary.failed += u32::from(!estimate_at(sink.estimator, k, t, counter, report));
             }
         }
         let next = acq.next_due_us().unwrap_or(0);
@@ -441,6 +421,29 @@ pub fn run_estimator(
     summary.samples = sink.samples;
     summary.rejected = sink.rejected;
     Ok(summary)
+}
+
+/// The six emulated MAX31856 chips of the case-2 window, configured (type K, no averaging, 50 Hz, open-circuit
+/// detection) and in continuous mode. Not inlined, so that the construction's temporaries leave the stack.
+#[inline(never)]
+fn case2_front_ends(clock: &SimClock) -> Result<[Max31856<EmulatedMax31856<'_>, max31856::Continuous>; CHANNELS], DemoError> {
+    let config = Config {
+        thermocouple: TcType::K,
+        averaging: Averaging::One,
+        filter: MainsFilter::Hz50,
+        open_circuit: OpenCircuitDetection::Enabled,
+    };
+    let mut devices = heapless::Vec::<_, CHANNELS>::new();
+    for c in 0..CHANNELS {
+        let trace = Trace::case2_window(c).ok_or(DemoError::Channels)?;
+        let mut dev = Max31856::new(EmulatedMax31856::new(clock, trace, 0, COLD_JUNCTION_C));
+        dev.configure(config)?;
+        let dev = dev.into_continuous().map_err(|e| e.error)?;
+        if devices.push(dev).is_err() {
+            break;
+        }
+    }
+    devices.into_array::<CHANNELS>().map_err(|_| DemoError::Channels)
 }
 
 /// One acquisition round (if due) into the estimator; returns the channel reads that failed. Not inlined, so
@@ -457,18 +460,26 @@ fn poll<F: ThermocoupleFrontEnd, C: MonotonicClock, D: DelayNs, S: TemperatureSi
         .map_or(0, |round| round.results.iter().filter(|r| r.is_err()).count() as u32)
 }
 
-/// One estimate at `t_s`, with the instructions it took by `counter`. Not inlined (see [`poll`]).
+/// One estimate at `t_s`, with the instructions it took by `counter`, reported to `report`; whether it
+/// succeeded. Not inlined (see [`poll`]), and the event lives only in this frame.
 #[inline(never)]
-fn estimate_at(est: &mut FwEstimator<'_>, round: usize, t_s: f64, counter: &mut dyn FnMut() -> u64) -> EstimateEvent {
+fn estimate_at(
+    est: &mut FwEstimator<'_>,
+    round: usize,
+    t_s: f64,
+    counter: &mut dyn FnMut() -> u64,
+    report: &mut dyn FnMut(&EstimateEvent),
+) -> bool {
     let c0 = counter();
-    let result = est.estimate(t_s);
-    let instructions = counter().saturating_sub(c0);
-    EstimateEvent {
+    let mut event = EstimateEvent {
         round,
         t_s,
-        result,
-        instructions,
-    }
+        result: est.estimate(t_s),
+        instructions: 0,
+    };
+    event.instructions = counter().saturating_sub(c0);
+    report(&event);
+    event.result.is_ok()
 }
 
 /// Writes the line the QEMU run prints for an estimate: time, angles (deg), cost, channels used, shadow, which

@@ -809,12 +809,7 @@ where
         for m in (0..self.count).filter(|&m| used.contains(m)) {
             let mut fewer = *used;
             fewer.0 &= !(1u16 << m);
-            let Some((plates, n)) = self.plates(fewer) else {
-                continue;
-            };
-            if !(span(plates.get(..n).unwrap_or(&[]), n) > SPAN_TOLERANCE) {
-                continue;
-            }
+            // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
             let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false) else {
                 continue;
             };

@@ -38,6 +38,9 @@ static WRAPS: AtomicU32 = AtomicU32::new(0);
 /// hundred bytes, is on the stack). Uninitialised (in .bss, so no initial image in flash); `main` writes `None`
 /// into each slot before use.
 static mut SLOTS: MaybeUninit<ChannelSlots> = MaybeUninit::uninit();
+/// The estimator (provider, configuration, RNG, warm start; ≈ 400 B), also static so that the stack holds only
+/// the work of the run.
+static mut ESTIMATOR: MaybeUninit<FwEstimator<'static>> = MaybeUninit::uninit();
 
 #[exception]
 fn SysTick() {
@@ -184,7 +187,9 @@ fn main() -> ! {
         }
         &mut *core::ptr::addr_of_mut!(SLOTS).cast::<ChannelSlots>()
     };
-    phase_estimator(&mut out, &mut line, slots);
+    // SAFETY: the only reference to ESTIMATOR, taken once here; a `MaybeUninit` needs no initialisation.
+    let est = unsafe { &mut *core::ptr::addr_of_mut!(ESTIMATOR) };
+    phase_estimator(&mut out, &mut line, slots, est);
     mark(&mut out, "estimator");
 
     let (_, size) = stack_high_water();
@@ -205,12 +210,16 @@ fn main() -> ! {
 /// The real pipeline: emulated MAX31856 chips → driver → acquisition → `Estimator<f32>`, one line per estimate
 /// with its instruction count.
 #[inline(never)]
-fn phase_estimator(out: &mut hio::HostStream, line: &mut Line, slots: &mut ChannelSlots) {
-    let mut est = match demo::case2_estimator(slots) {
-        Ok(est) => est,
+fn phase_estimator(
+    out: &mut hio::HostStream,
+    line: &mut Line,
+    slots: &'static mut ChannelSlots,
+    slot: &'static mut MaybeUninit<FwEstimator<'static>>,
+) {
+    let est = match demo::case2_estimator(slots) {
+        Ok(est) => slot.write(est),
         Err(e) => fail(out, &e),
     };
-    let est = &mut est;
     mark(out, "estimator_init");
     let mut counter = || ticks() * NS_PER_TICK;
     let (summary, insn) = instructions(|| {
