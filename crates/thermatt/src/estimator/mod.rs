@@ -46,8 +46,8 @@ pub use provider::{EpochProvider, OrbitSource, SunSource};
 #[cfg(feature = "smart-policy")]
 use crate::attitude::solve;
 use crate::attitude::{
-    solve_faithful, AttitudeError, Candidate, Observability, PlateModel, Policy, Problem, RestartConfig, StopReason,
-    MAX_CANDIDATES, MAX_SENSORS,
+    solve_faithful, AttitudeError, Candidate, FluxModel, Observability, PlateModel, Policy, Problem, RestartConfig,
+    Solution, StopReason, MAX_CANDIDATES, MAX_SENSORS,
 };
 use crate::epoch::EpochError;
 use crate::flux::quadrature::NODES;
@@ -921,6 +921,19 @@ where
         };
         let model = PlateModel::new(ctx, plates);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
+        let solution = self.solve_problem(&problem, starts, cold)?;
+        self.finish_run(&problem, solution, starts, n)
+    }
+
+    /// The restart solve of a subset's problem (`cold`: the cold restarts, else the warm ones). Not inlined, so
+    /// that the solver configuration's copy is on the stack only during the solve.
+    #[inline(never)]
+    fn solve_problem<M: FluxModel<T>>(
+        &mut self,
+        problem: &Problem<'_, T, M>,
+        starts: &[Attitude<T>],
+        cold: bool,
+    ) -> Result<Solution<T>, EstimatorError> {
         let mut cfg = self.config.solver;
         cfg.restarts = if cold {
             self.config.cold_restarts.max(1)
@@ -928,13 +941,27 @@ where
             self.config.warm_restarts
         };
         let solved = match cfg.policy {
-            Policy::Faithful => solve_faithful(&problem, &cfg, starts, &mut self.rng),
+            Policy::Faithful => solve_faithful(problem, &cfg, starts, &mut self.rng),
             #[cfg(feature = "smart-policy")]
-            Policy::Smart { .. } => solve(&problem, &cfg, starts, &mut self.rng),
+            Policy::Smart { .. } => solve(problem, &cfg, starts, &mut self.rng),
             #[cfg(not(feature = "smart-policy"))]
             Policy::Smart { .. } => return Err(EstimatorError::PolicyUnavailable { policy: cfg.policy }),
         };
-        let mut solution = solved.map_err(EstimatorError::Attitude)?;
+        solved.map_err(EstimatorError::Attitude)
+    }
+
+    /// A subset's run from its solution: the continuity preference ([`EstimatorConfig::prefer_continuity`]) and
+    /// the residuals at the reported attitude. Not inlined, so that its evaluation is never on the stack during
+    /// the solve.
+    #[inline(never)]
+    fn finish_run<M: FluxModel<T>>(
+        &self,
+        problem: &Problem<'_, T, M>,
+        mut solution: Solution<T>,
+        starts: &[Attitude<T>],
+        n: usize,
+    ) -> Result<Run<T>, EstimatorError> {
+        let cfg = &self.config.solver;
         let mut continuity = false;
         if let (true, true, Some(prev)) = (self.config.prefer_continuity, solution.ambiguous, starts.first()) {
             let floor = cfg.ambiguity_floor_w2_m4 * nalgebra::convert::<f64, T>(n as f64);
@@ -970,7 +997,7 @@ where
 
 /// One solve over a subset.
 struct Run<T> {
-    solution: crate::attitude::Solution<T>,
+    solution: Solution<T>,
     /// The continuity preference replaced the lowest-J candidate.
     continuity: bool,
     solution_attitude: Attitude<T>,
