@@ -2,33 +2,20 @@
 //! fixture trace, the acquisition layer, six online IHCP estimators, and the attitude solver on dissertation
 //! cases, all in f32; results over semihosting, then a semihosting exit status (0 = pass).
 //!
-//! Measurements printed for `firmware/check-budget.py`:
-//! * instruction counts: under `qemu-system-arm -icount shift=0` every instruction advances virtual time by
-//!   1 ns, and SysTick (processor clock, 25 MHz on this board) advances one count per 40 ns of virtual time, so
-//!   counts × 40 = instructions (±40). `calibration` lines check this on a loop of known length.
-//! * stack high-water mark: the unused stack is painted before anything runs and scanned at the end.
+//! Measurements printed for `firmware/check-budget.py` (instruction counts and the painted stack): see `rt.rs`.
 #![no_std]
 #![no_main]
 
+mod rt;
+
 use core::fmt::Write as _;
 use core::mem::MaybeUninit;
-use core::sync::atomic::{AtomicU32, Ordering};
 
-use cortex_m::peripheral::syst::SystClkSource;
-use cortex_m_rt::{entry, exception};
-use cortex_m_semihosting::{debug, hio};
+use cortex_m_rt::entry;
+use cortex_m_semihosting::hio;
 use thermatt::ihcp::PlateEstimator;
 use thermatt::thermocouple::ThermocoupleType;
 use thermatt_firmware::demo::{self, SolveCase, CASES};
-
-/// Paint word for the stack high-water mark.
-const PAINT: u32 = 0xA5A5_5A5A;
-/// SysTick reload (24-bit maximum).
-const RELOAD: u32 = 0x00FF_FFFF;
-/// Virtual nanoseconds (= instructions under `-icount shift=0`) per SysTick count: the AN386's 25 MHz clock.
-const NS_PER_TICK: u64 = 40;
-
-static WRAPS: AtomicU32 = AtomicU32::new(0);
 
 /// Big state lives in static storage (const-initialised, so no temporary on the stack): the six IHCP
 /// estimators and the solver case with its ≈ 6 KB epoch context.
@@ -36,143 +23,16 @@ static WRAPS: AtomicU32 = AtomicU32::new(0);
 static mut ESTIMATORS: MaybeUninit<[Option<PlateEstimator<f32>>; demo::CHANNELS]> = MaybeUninit::uninit();
 static mut CASE: MaybeUninit<Option<SolveCase>> = MaybeUninit::uninit();
 
-#[exception]
-fn SysTick() {
-    WRAPS.fetch_add(1, Ordering::Relaxed);
-}
-
-/// SysTick counts since start (monotonic across wraps).
-fn ticks() -> u64 {
-    loop {
-        let w0 = WRAPS.load(Ordering::Acquire);
-        let cur = cortex_m::peripheral::SYST::get_current();
-        let w1 = WRAPS.load(Ordering::Acquire);
-        // A wrap between the loads (or a pending one) would make the value ambiguous: retry.
-        if w0 == w1 && !cortex_m::peripheral::SCB::is_pendst_pending() {
-            return u64::from(w0) * u64::from(RELOAD + 1) + u64::from(RELOAD - cur);
-        }
-        cortex_m::asm::nop();
-    }
-}
-
-/// Instructions spent in `f` (virtual ns under `-icount shift=0`).
-fn instructions<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    let t0 = ticks();
-    let r = f();
-    (r, (ticks() - t0) * NS_PER_TICK)
-}
-
-extern "C" {
-    static mut __sheap: u32;
-    static mut _stack_start: u32;
-}
-
-/// Paints from the end of the static data up to 256 bytes below the current stack pointer.
-fn paint_stack() {
-    let bottom = core::ptr::addr_of_mut!(__sheap);
-    let sp = cortex_m::register::msp::read() as *mut u32;
-    let mut p = bottom;
-    // SAFETY: [__sheap, sp − 256) is RAM that nothing uses yet: below the live stack, above the statics.
-    unsafe {
-        let limit = sp.sub(64);
-        while p < limit {
-            p.write_volatile(PAINT);
-            p = p.add(1);
-        }
-    }
-}
-
-/// Bytes of stack ever used: from the stack top down to the lowest overwritten paint word.
-fn stack_high_water() -> (usize, usize) {
-    let bottom = core::ptr::addr_of_mut!(__sheap);
-    let top = core::ptr::addr_of_mut!(_stack_start);
-    let mut p = bottom;
-    // SAFETY: reads within [__sheap, _stack_start), RAM owned by this program.
-    unsafe {
-        while p < top && p.read_volatile() == PAINT {
-            p = p.add(1);
-        }
-    }
-    (top as usize - p as usize, top as usize - bottom as usize)
-}
-
-/// Largest per-phase high-water mark so far (bytes).
-static PEAK: AtomicU32 = AtomicU32::new(0);
-
-/// Prints the stack high-water mark of the phase that just ended, then repaints for the next phase.
-fn mark(out: &mut hio::HostStream, phase: &str) {
-    let (used, _) = stack_high_water();
-    PEAK.fetch_max(used as u32, Ordering::Relaxed);
-    let _ = writeln!(out, "stack_phase phase={phase} used_bytes={used}");
-    paint_stack();
-}
-
-/// A line buffer for semihosting output.
-struct Line(heapless::String<256>);
-
-impl Line {
-    fn new() -> Self {
-        Line(heapless::String::new())
-    }
-
-    fn emit(&mut self, out: &mut hio::HostStream) {
-        let _ = self.0.push('\n');
-        let _ = out.write_str(&self.0);
-        self.0.clear();
-    }
-}
-
-impl core::fmt::Write for Line {
-    fn write_str(&mut self, s: &str) -> core::fmt::Result {
-        self.0.push_str(s).map_err(|_| core::fmt::Error)
-    }
-}
-
-fn fail(out: &mut hio::HostStream, what: &dyn core::fmt::Display) -> ! {
-    let _ = writeln!(out, "result fail: {what}");
-    debug::exit(debug::EXIT_FAILURE);
-    #[allow(clippy::empty_loop)]
-    loop {}
-}
-
 #[entry]
 fn main() -> ! {
-    paint_stack();
-    let Ok(mut out) = hio::hstdout() else {
-        debug::exit(debug::EXIT_FAILURE);
-        #[allow(clippy::empty_loop)]
-        loop {}
-    };
-    let Some(mut cp) = cortex_m::Peripherals::take() else {
-        fail(&mut out, &"peripherals taken");
-    };
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(RELOAD);
-    cp.SYST.clear_current();
-    cp.SYST.enable_interrupt();
-    cp.SYST.enable_counter();
-    // The counter starts at 0 and loads RELOAD on its first tick; count from there.
-    while cortex_m::peripheral::SYST::get_current() == 0 {}
-    let mut line = Line::new();
+    let mut out = rt::start();
+    let mut line = rt::Line::new();
 
-    // Calibration: a loop of exactly 2 instructions per iteration (subs + bne).
-    for n in [1_000_000u32, 10_000_000] {
-        let ((), insn) = instructions(|| unsafe {
-            // SAFETY: register-only loop.
-            core::arch::asm!("1:", "subs {0}, {0}, #1", "bne 1b", inout(reg) n => _, options(nomem, nostack));
-        });
-        let _ = write!(
-            line,
-            "calibration loop_instructions={} measured={}",
-            2 * u64::from(n),
-            insn
-        );
-        line.emit(&mut out);
-    }
+    rt::calibrate(&mut out, &mut line);
 
-    mark(&mut out, "start");
+    rt::mark(&mut out, "start");
     phase_tc(&mut out, &mut line);
-    mark(&mut out, "tc");
+    rt::mark(&mut out, "tc");
 
     // SAFETY: the only reference to ESTIMATORS, taken once here (no interrupt handler touches it); every
     // element is initialised (to None) before the reference is formed.
@@ -184,7 +44,7 @@ fn main() -> ! {
         &mut *core::ptr::addr_of_mut!(ESTIMATORS).cast::<[Option<PlateEstimator<f32>>; demo::CHANNELS]>()
     };
     phase_ihcp(&mut out, &mut line, estimators);
-    mark(&mut out, "ihcp");
+    rt::mark(&mut out, "ihcp");
 
     // SAFETY: as for ESTIMATORS.
     let slot = unsafe {
@@ -194,16 +54,16 @@ fn main() -> ! {
     };
     for spec in CASES {
         build_case(&mut out, spec, slot);
-        mark(&mut out, "case_build");
+        rt::mark(&mut out, "case_build");
         let Some(case) = slot.as_ref() else {
-            fail(&mut out, &"case");
+            rt::fail(&mut out, &"case");
         };
         phase_solve(&mut out, &mut line, case);
-        mark(&mut out, "solve");
+        rt::mark(&mut out, "solve");
     }
 
-    let (_, size) = stack_high_water();
-    let used = PEAK.load(Ordering::Relaxed);
+    let (_, size) = rt::stack_high_water();
+    let used = rt::peak();
     let _ = write!(
         line,
         "stack used_bytes={used} region_bytes={size} estimators_bytes={} case_bytes={}",
@@ -211,22 +71,19 @@ fn main() -> ! {
         core::mem::size_of::<SolveCase>()
     );
     line.emit(&mut out);
-    let _ = writeln!(out, "result ok");
-    debug::exit(debug::EXIT_SUCCESS);
-    #[allow(clippy::empty_loop)]
-    loop {}
+    rt::pass(&mut out)
 }
 
 /// Thermocouple conversion on target (f64 in software: the FPU is single precision).
 #[inline(never)]
-fn phase_tc(out: &mut hio::HostStream, line: &mut Line) {
-    let (t, insn) = instructions(|| ThermocoupleType::K.compensated_temperature_c_f32(3.1016, 25.0));
+fn phase_tc(out: &mut hio::HostStream, line: &mut rt::Line) {
+    let (t, insn) = rt::instructions(|| ThermocoupleType::K.compensated_temperature_c_f32(3.1016, 25.0));
     match t {
         Ok(t) => {
             let _ = write!(line, "tc type=K emf_mv=3.1016 cj_c=25 t_c={t} instructions={insn}");
             line.emit(out);
         }
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     }
 }
 
@@ -237,21 +94,21 @@ type Report<'a> = &'a mut dyn FnMut(&demo::IhcpEvent);
 #[inline(never)]
 fn phase_ihcp(
     out: &mut hio::HostStream,
-    line: &mut Line,
+    line: &mut rt::Line,
     estimators: &mut [Option<PlateEstimator<f32>>; demo::CHANNELS],
 ) {
     let r = match demo::ihcp_estimators_into(estimators) {
         Ok(r) => r,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
-    mark(out, "ihcp_init");
+    rt::mark(out, "ihcp_init");
     // First a silent run, to count the pipeline's own instructions (emulated SPI chips, driver, acquisition,
     // IHCP) without the output formatting; then a fresh run that prints every estimate.
     // Both runs pass `&mut dyn FnMut` so that `run_ihcp` is instantiated once (flash).
     let mut quiet = |_: &demo::IhcpEvent| {};
-    let (silent, silent_insn) = instructions(|| demo::run_ihcp(estimators, r, &mut quiet as Report<'_>));
+    let (silent, silent_insn) = rt::instructions(|| demo::run_ihcp(estimators, r, &mut quiet as Report<'_>));
     if let Err(e) = silent {
-        fail(out, &e);
+        rt::fail(out, &e);
     }
     let _ = write!(
         line,
@@ -263,11 +120,11 @@ fn phase_ihcp(
     line.emit(out);
     let r = match demo::ihcp_estimators_into(estimators) {
         Ok(r) => r,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
-    let (summary, insn) = instructions(|| {
+    let (summary, insn) = rt::instructions(|| {
         let mut print = |e: &demo::IhcpEvent| {
-            let mut l = Line::new();
+            let mut l = rt::Line::new();
             let _ = demo::write_ihcp_line(&mut l, e);
             l.emit(out);
         };
@@ -275,7 +132,7 @@ fn phase_ihcp(
     });
     let summary = match summary {
         Ok(s) => s,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
     let _ = write!(
         line,
@@ -296,40 +153,30 @@ fn phase_ihcp(
 #[inline(never)]
 fn build_case(out: &mut hio::HostStream, spec: demo::CaseSpec, slot: &mut Option<SolveCase>) {
     if let Err(e) = SolveCase::build_into(spec, slot) {
-        fail(out, &e);
+        rt::fail(out, &e);
     }
 }
 
 /// Cold (1000 restarts) and warm (one start) solves of a case.
 #[inline(never)]
-fn phase_solve(out: &mut hio::HostStream, line: &mut Line, case: &SolveCase) {
-    let (cold, cold_insn) = instructions(|| case.solve_cold(demo::COLD_RESTARTS, demo::SEED));
+fn phase_solve(out: &mut hio::HostStream, line: &mut rt::Line, case: &SolveCase) {
+    let (cold, cold_insn) = rt::instructions(|| case.solve_cold(demo::COLD_RESTARTS, demo::SEED));
     let cold = match cold {
         Ok(s) => s,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
     let start = match case.warm_start() {
         Ok(s) => s,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
-    let (warm, warm_insn) = instructions(|| case.solve_warm(&start));
+    let (warm, warm_insn) = rt::instructions(|| case.solve_warm(&start));
     let warm = match warm {
         Ok(s) => s,
-        Err(e) => fail(out, &e),
+        Err(e) => rt::fail(out, &e),
     };
     for (mode, s, insn) in [("cold", &cold, cold_insn), ("warm", &warm, warm_insn)] {
         let _ = demo::write_solve_line(line, case, mode, s);
         let _ = write!(line, " instructions={insn}");
         line.emit(out);
     }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    if let Ok(mut out) = hio::hstdout() {
-        let _ = writeln!(out, "result fail: panic: {info}");
-    }
-    debug::exit(debug::EXIT_FAILURE);
-    #[allow(clippy::empty_loop)]
-    loop {}
 }

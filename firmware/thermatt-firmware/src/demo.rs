@@ -426,7 +426,9 @@ pub fn run_estimator(
 /// The six emulated MAX31856 chips of the case-2 window, configured (type K, no averaging, 50 Hz, open-circuit
 /// detection) and in continuous mode. Not inlined, so that the construction's temporaries leave the stack.
 #[inline(never)]
-fn case2_front_ends(clock: &SimClock) -> Result<[Max31856<EmulatedMax31856<'_>, max31856::Continuous>; CHANNELS], DemoError> {
+fn case2_front_ends(
+    clock: &SimClock,
+) -> Result<[Max31856<EmulatedMax31856<'_>, max31856::Continuous>; CHANNELS], DemoError> {
     let config = Config {
         thermocouple: TcType::K,
         averaging: Averaging::One,
