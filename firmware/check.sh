@@ -17,23 +17,28 @@ cargo clippy -p thermatt-firmware --features defmt --locked -- -D warnings
 cargo clippy -p thermatt-firmware --features emulator --locked -- -D warnings
 step "host tests of the library ($HOST)"
 cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked
-step "build and run under QEMU"
+step "build the QEMU binaries (thermatt-qemu, thermatt-qemu-estimator, thermatt-qemu-policy)"
 cargo build -p thermatt-qemu --release --locked
-ELF="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/thermatt-qemu"
-LOG="$CARGO_TARGET_DIR/qemu-run.log"
-timeout 900 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
-    -semihosting-config enable=on,target=native -kernel "$ELF" > "$LOG"
-echo "QEMU exited 0; $(grep -c '^ihcp ' "$LOG") flux estimates, $(grep -c '^solve ' "$LOG") solutions"
-step "QEMU output against the host f32 run and the fixture truth"
-THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked \
-    --test demo -- --nocapture qemu_output_matches_the_host_run
-step "the real pipeline under QEMU: emulated MAX31856 x6 -> driver -> acquisition -> Estimator<f32>"
-EST_ELF="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/thermatt-qemu-estimator"
-EST_LOG="$CARGO_TARGET_DIR/qemu-estimator-run.log"
-timeout 900 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
-    -semihosting-config enable=on,target=native -kernel "$EST_ELF" > "$EST_LOG"
+BIN="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release"
+qemu() {
+    timeout 900 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
+        -semihosting-config enable=on,target=native -kernel "$BIN/$1" > "$CARGO_TARGET_DIR/$1.log"
+}
+step "the firmware under QEMU: emulated MAX31856 x6 -> driver -> acquisition -> Estimator<f32>"
+qemu thermatt-qemu-estimator
+EST_LOG="$CARGO_TARGET_DIR/thermatt-qemu-estimator.log"
 echo "QEMU exited 0; $(grep -c '^estimate ' "$EST_LOG") attitude estimates"
 THERMATT_QEMU_ESTIMATOR_LOG="$EST_LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" \
     --locked --test estimator -- --nocapture
+step "the flux demo under QEMU (IHCP x6, the solver on dissertation cases) against the host f32 run and the truth"
+qemu thermatt-qemu
+LOG="$CARGO_TARGET_DIR/thermatt-qemu.log"
+echo "QEMU exited 0; $(grep -c '^ihcp ' "$LOG") flux estimates, $(grep -c '^solve ' "$LOG") solutions"
+THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked \
+    --test demo -- --nocapture qemu_output_matches_the_host_run
+step "solver policies on the M4F (Smart against Faithful; a measurement, not held to the budget)"
+qemu thermatt-qemu-policy
+POLICY_LOG="$CARGO_TARGET_DIR/thermatt-qemu-policy.log"
 step "resource budget"
-python3 check-budget.py --elf "$ELF" --log "$LOG" --estimator-elf "$EST_ELF" --estimator-log "$EST_LOG"
+python3 check-budget.py --estimator-elf "$BIN/thermatt-qemu-estimator" --estimator-log "$EST_LOG" \
+    --elf "$BIN/thermatt-qemu" --log "$LOG" --policy-log "$POLICY_LOG"

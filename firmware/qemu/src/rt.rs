@@ -7,6 +7,9 @@
 //! * Stack high-water mark: the unused stack is painted before anything runs ([`paint_stack`]), and each phase's
 //!   mark is read and repainted by [`mark`]; [`peak`] is the largest.
 
+// Each binary uses a subset of these helpers.
+#![allow(dead_code)]
+
 use core::fmt::Write as _;
 use core::sync::atomic::{AtomicU32, Ordering};
 
@@ -92,6 +95,15 @@ pub fn mark(out: &mut hio::HostStream, phase: &str) {
     PEAK.fetch_max(used as u32, Ordering::Relaxed);
     let _ = writeln!(out, "stack_phase phase={phase} used_bytes={used}");
     paint_stack();
+}
+
+/// The high-water mark since the last repaint (bytes), folded into [`peak`]; then repaints. For marks inside a
+/// phase (e.g. after each estimate), printed by the caller.
+pub fn take_high_water() -> usize {
+    let (used, _) = stack_high_water();
+    PEAK.fetch_max(used as u32, Ordering::Relaxed);
+    paint_stack();
+    used
 }
 
 /// The largest per-phase high-water mark so far (bytes).

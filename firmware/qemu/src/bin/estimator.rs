@@ -3,9 +3,11 @@
 //! `thermatt::estimator::Estimator<f32, _>`, one `estimate …` line per attitude estimate with its instruction
 //! count; then a semihosting exit status (0 = pass).
 //!
-//! A separate binary from `thermatt-qemu` because it does not fit that binary's budgets yet (flash, stack, warm
-//! estimate instructions: `docs/PERFORMANCE.md`); `firmware/check.sh` runs it, checks its output against the host
-//! and the truth, and reports its sizes.
+//! This is the firmware whose resources `firmware/budget.toml` bounds: `firmware/check.sh` runs it, checks its
+//! output against the host f32 run and the pass truth, and checks its flash, static RAM, painted stack and
+//! warm-estimate instructions (`firmware/check-budget.py`). It is built with the core's `tle` and `smart-policy`
+//! features off (Kepler orbit, `attitude::solve_faithful`), the compact flux context, six channel slots in static
+//! storage and no random restarts in a warm estimate.
 //!
 //! Measurements printed for `firmware/check-budget.py` (instruction counts and the painted stack): see `rt.rs`.
 #![no_std]
@@ -109,6 +111,13 @@ fn phase_estimator(
 fn print_estimate(out: &mut hio::HostStream, e: &demo::EstimateEvent) {
     let mut l = rt::Line::new();
     let _ = demo::write_estimate_line(&mut l, e);
-    let _ = write!(l, " instructions={}", e.instructions);
+    // The stack of this estimate (and of the acquisition rounds since the previous one): after the
+    // instructions, so that the host comparison leaves both out.
+    let _ = write!(
+        l,
+        " instructions={} stack_bytes={}",
+        e.instructions,
+        rt::take_high_water()
+    );
     l.emit(out);
 }

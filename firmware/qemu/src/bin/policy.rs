@@ -21,6 +21,9 @@ use thermatt::attitude::{solve, PlateModel, Policy, Problem, RestartConfig, Solu
 use thermatt::frames::Attitude;
 use thermatt_firmware::demo::{self, SolveCase, CASES};
 
+/// One measured determination: mode, policy name, policy, Faithful restarts, warm start.
+type Run = (&'static str, &'static str, Policy, usize, Option<Attitude<f32>>);
+
 /// The case (≈ 500 B) in static storage; `main` writes `None` before use.
 static mut CASE: MaybeUninit<Option<SolveCase>> = MaybeUninit::uninit();
 
@@ -46,7 +49,7 @@ fn main() -> ! {
             Ok(s) => s,
             Err(e) => rt::fail(&mut out, &e),
         };
-        let runs: [(&str, &str, Policy, usize, Option<Attitude<f32>>); 5] = [
+        let runs: [Run; 5] = [
             ("cold", "faithful", Policy::Faithful, demo::COLD_RESTARTS, None),
             (
                 "cold",
@@ -103,6 +106,6 @@ fn solve_with(
         ..RestartConfig::default()
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(demo::SEED);
-    let starts = start.as_ref().map_or(&[][..], core::slice::from_ref);
+    let starts = start.as_slice();
     Ok(solve(&problem, &config, starts, &mut rng)?)
 }
