@@ -453,3 +453,99 @@ fn a_future_timestamp_on_one_channel_does_not_stale_the_others() {
         );
     }
 }
+
+/// A six-channel f32 estimator with the compact flux context (Q = 0) and its slots in caller storage, configured as
+/// `estimator` is.
+fn compact_estimator(
+    slots: &mut [Option<Channel<f32>>; 6],
+    u0_deg: f64,
+    seed: u64,
+    albedo_model: crate::flux::AlbedoModel,
+) -> Estimator<f32, Xoshiro256PlusPlus, 0, &mut [Option<Channel<f32>>; 6]> {
+    let mut p = provider(u0_deg);
+    p.albedo_model = albedo_model;
+    let mut e = Estimator::with_storage(
+        slots,
+        p,
+        EstimatorConfig::for_interval(DT_S, FUTURE_STEPS),
+        Xoshiro256PlusPlus::seed_from_u64(seed),
+    );
+    let spec = drtp1();
+    let mut beck = BeckConfig::new(&spec, DT_S, SIGMA_K, FUTURE_STEPS);
+    beck.quantum_k = QUANTUM_K;
+    for plate in cubesat6::<f32>() {
+        e.add_channel(&spec, plate.normal_body(), beck).unwrap();
+    }
+    e
+}
+
+#[test]
+fn compact_context_and_caller_storage_give_the_same_estimates() {
+    // The dissertation albedo model never reads the quadrature table, and the slots' location does not enter the
+    // arithmetic: the microcontroller form must reproduce the default estimator bit for bit.
+    let rows = simulate(218.0, 90, 3, SIGMA_K, &no_fault);
+    let mut full = estimator::<f32>(218.0, 7);
+    let mut slots = [None; 6];
+    let mut compact = compact_estimator(&mut slots, 218.0, 7, crate::flux::AlbedoModel::Dissertation);
+    assert_eq!((compact.capacity(), full.capacity()), (6, MAX_CHANNELS));
+    let mut compared = 0;
+    for (k, (t, row)) in rows.iter().enumerate() {
+        for (m, v) in row.iter().enumerate() {
+            let s = Sample::new(*t, *v.as_ref().unwrap() as f32);
+            assert_eq!(full.push(m, s).unwrap(), compact.push(m, s).unwrap());
+        }
+        if k >= 56 && k % 5 == 0 {
+            let (a, b) = (full.estimate_latest(), compact.estimate_latest());
+            let (a, b) = (a.unwrap(), b.unwrap());
+            assert_eq!(a.attitude, b.attitude, "t {}", a.t_s);
+            assert_eq!((a.cost, a.used, a.evaluations), (b.cost, b.used, b.evaluations));
+            assert_eq!(a.residuals_w_m2, b.residuals_w_m2);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 6, "{compared}");
+}
+
+#[test]
+fn compact_context_rejects_the_quadrature_model_with_a_typed_error() {
+    let rows = simulate(218.0, 70, 3, SIGMA_K, &no_fault);
+    let mut slots = [None; 6];
+    let mut e = compact_estimator(&mut slots, 218.0, 7, crate::flux::AlbedoModel::Quadrature);
+    for (t, row) in &rows {
+        for (m, v) in row.iter().enumerate() {
+            e.push(m, Sample::new(*t, *v.as_ref().unwrap() as f32)).unwrap();
+        }
+    }
+    match e.estimate_latest() {
+        Err(EstimatorError::Flux(crate::flux::FluxError::QuadratureUnavailable { capacity, needed })) => {
+            assert_eq!(capacity, 0);
+            assert_eq!(needed, crate::flux::quadrature::NODES);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn caller_storage_bounds_the_channels_and_is_cleared() {
+    let spec = drtp1();
+    let beck = BeckConfig::new(&spec, DT_S, SIGMA_K, FUTURE_STEPS);
+    let plates = cubesat6::<f64>();
+    // Storage left over from an earlier estimator: `with_storage` clears it in place.
+    let mut slots: [Option<Channel<f64>>; 3] = [Some(Channel::new(&spec, plates[0].normal_body(), beck).unwrap()); 3];
+    let mut e = Estimator::<f64, Xoshiro256PlusPlus, 0, _>::with_storage(
+        &mut slots,
+        provider(218.0),
+        EstimatorConfig::for_interval(DT_S, FUTURE_STEPS),
+        Xoshiro256PlusPlus::seed_from_u64(1),
+    );
+    assert_eq!((e.channel_count(), e.capacity()), (0, 3));
+    assert!((0..3).all(|i| e.channel(i).is_none()));
+    for p in &plates[..3] {
+        e.add_channel(&spec, p.normal_body(), beck).unwrap();
+    }
+    assert_eq!(
+        e.add_channel(&spec, plates[3].normal_body(), beck),
+        Err(EstimatorError::TooManyChannels { max: 3 })
+    );
+    assert_eq!(e.channel_count(), 3);
+}
