@@ -59,12 +59,27 @@ extern "C" {
     static mut _stack_start: u32;
 }
 
-/// Paints from the end of the static data up to 256 bytes below the current stack pointer.
+/// The painted (measured) part of the stack: at most this far below its top (bytes), so that repainting after
+/// every estimate stays cheap; far more than any run here uses.
+const PAINT_SPAN_BYTES: usize = 256 * 1024;
+
+/// The lowest painted word: the end of the static data, or [`PAINT_SPAN_BYTES`] below the stack top.
+fn paint_bottom() -> *mut u32 {
+    let sheap = core::ptr::addr_of_mut!(__sheap);
+    let top = core::ptr::addr_of_mut!(_stack_start);
+    if (top as usize).saturating_sub(sheap as usize) > PAINT_SPAN_BYTES {
+        top.wrapping_byte_sub(PAINT_SPAN_BYTES)
+    } else {
+        sheap
+    }
+}
+
+/// Paints from [`paint_bottom`] up to 256 bytes below the current stack pointer.
 pub fn paint_stack() {
-    let bottom = core::ptr::addr_of_mut!(__sheap);
+    let bottom = paint_bottom();
     let sp = cortex_m::register::msp::read() as *mut u32;
     let mut p = bottom;
-    // SAFETY: [__sheap, sp − 256) is RAM that nothing uses yet: below the live stack, above the statics.
+    // SAFETY: [bottom, sp − 256) is RAM that nothing uses yet: below the live stack, above the statics.
     unsafe {
         let limit = sp.sub(64);
         while p < limit {
@@ -74,13 +89,13 @@ pub fn paint_stack() {
     }
 }
 
-/// Bytes of stack ever used (from the stack top down to the lowest overwritten paint word) and the stack
-/// region's size.
+/// Bytes of stack ever used (from the stack top down to the lowest overwritten paint word) and the size of the
+/// measured region.
 pub fn stack_high_water() -> (usize, usize) {
-    let bottom = core::ptr::addr_of_mut!(__sheap);
+    let bottom = paint_bottom();
     let top = core::ptr::addr_of_mut!(_stack_start);
     let mut p = bottom;
-    // SAFETY: reads within [__sheap, _stack_start), RAM owned by this program.
+    // SAFETY: reads within [bottom, _stack_start), RAM owned by this program.
     unsafe {
         while p < top && p.read_volatile() == PAINT {
             p = p.add(1);
