@@ -23,7 +23,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::{solve_faithful, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::estimator::{
-    EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
+    Channel, EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
 };
 use thermatt::flux::{
     absorbed, cubesat6, AlbedoModel, CompactEpochContext, FluxEnvironment, FluxError, FluxSample, Plate,
@@ -34,9 +34,11 @@ use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError};
 use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
 use thermatt::sun::{FluxDistance, SunError, SunModel};
 
-use crate::acquisition::{Acquisition, ChannelSample, TemperatureSink};
+use crate::acquisition::{Acquisition, ChannelSample, MonotonicClock, TemperatureSink};
 use crate::drivers::max31856::{self, Averaging, Config, MainsFilter, Max31856, OpenCircuitDetection, TcType};
 use crate::emulator::{EmulatedMax31856, SimClock, SimDelay, Trace};
+use crate::frontend::ThermocoupleFrontEnd;
+use embedded_hal::delay::DelayNs;
 
 /// Channels of the run (one per CubeSat face).
 pub const CHANNELS: usize = 6;
@@ -86,13 +88,18 @@ impl fmt::Display for DemoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DemoError::Ihcp(e) => write!(f, "ihcp: {e}"),
-            DemoError::Orbit(e) => write!(f, "orbit: {e:?}"),
-            DemoError::Sun(e) => write!(f, "sun: {e:?}"),
-            DemoError::Epoch(e) => write!(f, "epoch: {e:?}"),
+            // `Display`, not `Debug`, throughout: the derived `Debug` of the core's error types would link
+            // ≈ 5 KB of formatting code into the firmware.
+            DemoError::Orbit(e) => write!(f, "orbit: {e}"),
+            DemoError::Sun(e) => write!(f, "sun: {e}"),
+            DemoError::Epoch(e) => write!(f, "epoch: {e}"),
             DemoError::Flux(e) => write!(f, "flux: {e}"),
-            DemoError::Frames(e) => write!(f, "frames: {e:?}"),
+            DemoError::Frames(e) => write!(f, "frames: {e}"),
             DemoError::Attitude(e) => write!(f, "attitude: {e}"),
-            DemoError::Driver(e) => write!(f, "MAX31856: {e:?}"),
+            DemoError::Driver(max31856::Error::NotReady { cr0 }) => {
+                write!(f, "MAX31856: conversion not done (CR0 {cr0:#04x})")
+            }
+            DemoError::Driver(max31856::Error::Comm(e)) => match *e {},
             DemoError::Estimator(e) => write!(f, "estimator: {e}"),
             DemoError::Channels => f.write_str("front-end array incomplete"),
         }
@@ -246,8 +253,12 @@ pub fn run_ihcp<F: FnMut(&IhcpEvent)>(
     Ok(summary)
 }
 
-/// The estimator of the on-target pipeline (f32, seeded xoshiro restarts).
-pub type FwEstimator = Estimator<f32, Xoshiro256PlusPlus>;
+/// The channel slots of the on-target estimator (≈ 10 KB in f32: static storage on a target).
+pub type ChannelSlots = [Option<Channel<f32>>; CHANNELS];
+/// The estimator of the on-target pipeline: f32, seeded xoshiro restarts, the compact flux context (quadrature
+/// table capacity 0: the dissertation albedo model, which the pass uses) and [`CHANNELS`] channel slots in
+/// caller storage, so that the estimator itself is a few hundred bytes.
+pub type FwEstimator<'a> = Estimator<f32, Xoshiro256PlusPlus, 0, &'a mut ChannelSlots>;
 /// Acquisition rounds of the estimator run (1 s each: the whole case-2 window).
 pub const WINDOW_ROUNDS: usize = 1500;
 /// Estimate every this many rounds (the pass's `estimate_every_s` = 10 s).
@@ -256,6 +267,9 @@ pub const ESTIMATE_EVERY_ROUNDS: usize = 10;
 pub const PASS_FUTURE_STEPS: usize = 10;
 /// Warm restarts (`case2-orbit.toml`).
 pub const PASS_WARM_RESTARTS: usize = 4;
+/// Warm restarts on target: none, only the descent from the previous solution (the 2 M instruction budget of a
+/// warm estimate; the pass's 4 random restarts cost ≈ 4 × more, see `docs/PERFORMANCE.md`).
+pub const FW_WARM_RESTARTS: usize = 0;
 /// Cold restarts (`case2-orbit.toml`).
 pub const PASS_COLD_RESTARTS: usize = 200;
 /// Seed of the estimator's restarts (`case2-orbit.toml`).
@@ -291,26 +305,25 @@ pub fn case2_provider() -> Result<EpochProvider, DemoError> {
     })
 }
 
-/// Builds the pass's estimator into `slot` (static storage on a target: it is ≈ 29 KB): six ДРТП-1 channels on
-/// the CubeSat faces (+X +Y +Z −X −Y −Z), the pass's noise, r, restarts and seed, as `thermatt run` configures it.
-pub fn case2_estimator_into(slot: &mut Option<FwEstimator>) -> Result<(), DemoError> {
-    *slot = None;
+/// The pass's estimator, its channel slots in `slots` (static storage on a target): six ДРТП-1 channels on the
+/// CubeSat faces (+X +Y +Z −X −Y −Z), the pass's noise, r, restarts and seed, as `thermatt run` configures it,
+/// except that a warm estimate adds no random restarts ([`FW_WARM_RESTARTS`]). Not inlined, so that the channels'
+/// construction temporaries leave the stack with it.
+#[inline(never)]
+pub fn case2_estimator(slots: &mut ChannelSlots) -> Result<FwEstimator<'_>, DemoError> {
+    let provider = case2_provider()?;
     let dt_s = Trace::CASE2_WINDOW_DT_US as f64 * 1e-6;
     let mut cfg = EstimatorConfig::<f32>::for_interval(dt_s, PASS_FUTURE_STEPS);
-    cfg.warm_restarts = PASS_WARM_RESTARTS;
+    cfg.warm_restarts = FW_WARM_RESTARTS;
     cfg.cold_restarts = PASS_COLD_RESTARTS;
-    let est = slot.insert(Estimator::new(
-        case2_provider()?,
-        cfg,
-        Xoshiro256PlusPlus::seed_from_u64(PASS_SEED),
-    ));
+    let mut est = Estimator::with_storage(slots, provider, cfg, Xoshiro256PlusPlus::seed_from_u64(PASS_SEED));
     let spec = thermatt::sensor::drtp1();
     let mut beck = BeckConfig::new(&spec, dt_s, PASS_SIGMA_K, PASS_FUTURE_STEPS);
     beck.quantum_k = PASS_QUANTUM_K;
     for p in cubesat6::<f32>() {
         est.add_channel(&spec, p.normal_body(), beck)?;
     }
-    Ok(())
+    Ok(est)
 }
 
 /// One attitude estimate of the pipeline (or why there is none at that time).
@@ -348,9 +361,9 @@ pub struct EstimatorSummary {
 /// The acquisition layer's sink in the real pipeline: the end-to-end estimator. Sample times are shifted onto
 /// pass time (the window starts at [`Trace::CASE2_WINDOW_START_S`]).
 #[derive(Debug)]
-pub struct EstimatorSink<'a> {
+pub struct EstimatorSink<'a, 'b> {
     /// The estimator.
-    pub estimator: &'a mut FwEstimator,
+    pub estimator: &'a mut FwEstimator<'b>,
     /// Estimator time of acquisition time 0 (s).
     pub t0_s: f64,
     /// Samples delivered.
@@ -359,7 +372,7 @@ pub struct EstimatorSink<'a> {
     pub rejected: u32,
 }
 
-impl TemperatureSink for EstimatorSink<'_> {
+impl TemperatureSink for EstimatorSink<'_, '_> {
     fn accept(&mut self, s: &ChannelSample) {
         self.samples += 1;
         let flags = self
@@ -374,31 +387,14 @@ impl TemperatureSink for EstimatorSink<'_> {
 /// Runs the real pipeline on the case-2 window: emulated MAX31856 chips → driver → acquisition → `est`, with an
 /// estimate every [`ESTIMATE_EVERY_ROUNDS`] rounds at the channels' aligned time, reported to `report`.
 /// `counter` is the application's instruction (or cycle) counter, read around each estimate.
+#[inline(never)]
 pub fn run_estimator(
-    est: &mut FwEstimator,
+    est: &mut FwEstimator<'_>,
     counter: &mut dyn FnMut() -> u64,
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> Result<EstimatorSummary, DemoError> {
     let clock = SimClock::new();
-    let config = Config {
-        thermocouple: TcType::K,
-        averaging: Averaging::One,
-        filter: MainsFilter::Hz50,
-        open_circuit: OpenCircuitDetection::Enabled,
-    };
-    let mut devices = heapless::Vec::<_, CHANNELS>::new();
-    for c in 0..CHANNELS {
-        let trace = Trace::case2_window(c).ok_or(DemoError::Channels)?;
-        let mut dev = Max31856::new(EmulatedMax31856::new(&clock, trace, 0, COLD_JUNCTION_C));
-        dev.configure(config)?;
-        let dev = dev.into_continuous().map_err(|e| e.error)?;
-        if devices.push(dev).is_err() {
-            break;
-        }
-    }
-    let Ok(mut front_ends) = devices.into_array::<CHANNELS>() else {
-        return Err(DemoError::Channels);
-    };
+    let mut front_ends = case2_front_ends(&clock)?;
     let mut sink = EstimatorSink {
         estimator: est,
         t0_s: f64::from(Trace::CASE2_WINDOW_START_S),
@@ -410,22 +406,11 @@ pub fn run_estimator(
     let mut delay = SimDelay(&clock);
     let mut clk = &clock;
     for k in 0..WINDOW_ROUNDS {
-        if let Some(round) = acq.poll(&mut front_ends, &mut clk, &mut delay, &mut sink) {
-            summary.channel_errors += round.results.iter().filter(|r| r.is_err()).count() as u32;
-        }
+        summary.channel_errors += poll(&mut acq, &mut front_ends, &mut clk, &mut delay, &mut sink);
         if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
             if let Some(t) = sink.estimator.aligned_time() {
-                let c0 = counter();
-                let result = sink.estimator.estimate(t);
-                let instructions = counter().saturating_sub(c0);
                 summary.estimates += 1;
-                summary.failed += u32::from(result.is_err());
-                report(&EstimateEvent {
-                    round: k,
-                    t_s: t,
-                    result,
-                    instructions,
-                });
+                summary.failed += u32::from(!estimate_at(sink.estimator, k, t, counter, report));
             }
         }
         let next = acq.next_due_us().unwrap_or(0);
@@ -436,6 +421,67 @@ pub fn run_estimator(
     summary.samples = sink.samples;
     summary.rejected = sink.rejected;
     Ok(summary)
+}
+
+/// The six emulated MAX31856 chips of the case-2 window, configured (type K, no averaging, 50 Hz, open-circuit
+/// detection) and in continuous mode. Not inlined, so that the construction's temporaries leave the stack.
+#[inline(never)]
+fn case2_front_ends(
+    clock: &SimClock,
+) -> Result<[Max31856<EmulatedMax31856<'_>, max31856::Continuous>; CHANNELS], DemoError> {
+    let config = Config {
+        thermocouple: TcType::K,
+        averaging: Averaging::One,
+        filter: MainsFilter::Hz50,
+        open_circuit: OpenCircuitDetection::Enabled,
+    };
+    let mut devices = heapless::Vec::<_, CHANNELS>::new();
+    for c in 0..CHANNELS {
+        let trace = Trace::case2_window(c).ok_or(DemoError::Channels)?;
+        let mut dev = Max31856::new(EmulatedMax31856::new(clock, trace, 0, COLD_JUNCTION_C));
+        dev.configure(config)?;
+        let dev = dev.into_continuous().map_err(|e| e.error)?;
+        if devices.push(dev).is_err() {
+            break;
+        }
+    }
+    devices.into_array::<CHANNELS>().map_err(|_| DemoError::Channels)
+}
+
+/// One acquisition round (if due) into the estimator; returns the channel reads that failed. Not inlined, so
+/// that the drivers' and the inverse solvers' stack frames are never live at the same time as the estimate's.
+#[inline(never)]
+fn poll<F: ThermocoupleFrontEnd, C: MonotonicClock, D: DelayNs, S: TemperatureSink>(
+    acq: &mut Acquisition<CHANNELS>,
+    front_ends: &mut [F; CHANNELS],
+    clock: &mut C,
+    delay: &mut D,
+    sink: &mut S,
+) -> u32 {
+    acq.poll(front_ends, clock, delay, sink)
+        .map_or(0, |round| round.results.iter().filter(|r| r.is_err()).count() as u32)
+}
+
+/// One estimate at `t_s`, with the instructions it took by `counter`, reported to `report`; whether it
+/// succeeded. Not inlined (see [`poll`]), and the event lives only in this frame.
+#[inline(never)]
+fn estimate_at(
+    est: &mut FwEstimator<'_>,
+    round: usize,
+    t_s: f64,
+    counter: &mut dyn FnMut() -> u64,
+    report: &mut dyn FnMut(&EstimateEvent),
+) -> bool {
+    let c0 = counter();
+    let mut event = EstimateEvent {
+        round,
+        t_s,
+        result: est.estimate(t_s),
+        instructions: 0,
+    };
+    event.instructions = counter().saturating_sub(c0);
+    report(&event);
+    event.result.is_ok()
 }
 
 /// Writes the line the QEMU run prints for an estimate: time, angles (deg), cost, channels used, shadow, which
