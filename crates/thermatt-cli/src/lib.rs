@@ -6,6 +6,7 @@
 pub mod accuracy;
 pub mod commands;
 pub mod csv;
+pub mod fault_injection;
 pub mod ihcp_batch;
 pub mod plot;
 pub mod random_geometry;

@@ -44,6 +44,8 @@ enum Command {
     SimulatePass(commands::simulate_pass::SimulatePassArgs),
     /// The end-to-end estimator over a pass: temperatures → fluxes → attitude, with errors against the truth.
     Run(commands::run::RunArgs),
+    /// Single-bit upsets of the estimator during a pass, classified per protection level.
+    FaultInject(commands::fault_inject::FaultInjectArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::PlotConvergence(a) => commands::plot_convergence::run(a),
         Command::SimulatePass(a) => commands::simulate_pass::run(a),
         Command::Run(a) => commands::run::run(a),
+        Command::FaultInject(a) => commands::fault_inject::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

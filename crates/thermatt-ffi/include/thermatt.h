@@ -86,6 +86,15 @@ typedef enum thermatt_status {
   THERMATT_STATUS_NOT_ENOUGH_SENSORS = 18,
   // No channel has produced a flux estimate yet (the inverse solvers are warming up).
   THERMATT_STATUS_NOT_READY = 19,
+  // The pipeline's configuration checksum does not match its seal (an upset changed the sensor table, orbit or
+  // solver settings). Recovery: initialise the pipeline again from the golden configuration.
+  THERMATT_STATUS_CONFIGURATION_CORRUPTED = 20,
+  // A channel's state checksum does not match its seal. Recovery: initialise the pipeline again (the channels
+  // warm up afresh).
+  THERMATT_STATUS_STATE_CORRUPTED = 21,
+  // The estimate failed its self-check or its dual execution disagreed (a transient upset during the solve).
+  // Nothing was written; the next estimate may succeed.
+  THERMATT_STATUS_SELF_CHECK_FAILED = 22,
 } thermatt_status;
 
 // Why the best descent stopped.

@@ -99,7 +99,7 @@ fn status(r: Result<(), thermatt_status>) -> thermatt_status {
 #[no_mangle]
 pub extern "C" fn thermatt_status_str(code: u32) -> *const c_char {
     use thermatt_status as S;
-    const ALL: [S; 20] = [
+    const ALL: [S; 23] = [
         S::Ok,
         S::NullPointer,
         S::StorageTooSmall,
@@ -120,6 +120,9 @@ pub extern "C" fn thermatt_status_str(code: u32) -> *const c_char {
         S::BadGeometry,
         S::NotEnoughSensors,
         S::NotReady,
+        S::ConfigurationCorrupted,
+        S::StateCorrupted,
+        S::SelfCheckFailed,
     ];
     match ALL.iter().find(|s| **s as u32 == code) {
         Some(s) => s.description().as_ptr(),

@@ -37,6 +37,9 @@ fn estimator_status(e: EstimatorError) -> S {
         EstimatorError::Epoch(_) => S::BadGeometry,
         EstimatorError::Flux(_) | EstimatorError::Ihcp(_) => S::OutOfRange,
         EstimatorError::Attitude(_) | EstimatorError::NonFiniteOutput => S::SolverFailed,
+        EstimatorError::ConfigurationCorrupted { .. } => S::ConfigurationCorrupted,
+        EstimatorError::StateCorrupted { .. } => S::StateCorrupted,
+        EstimatorError::SelfCheckFailed { .. } | EstimatorError::DualMismatch { .. } => S::SelfCheckFailed,
     }
 }
 

@@ -48,6 +48,15 @@ pub enum thermatt_status {
     NotEnoughSensors = 18,
     /// No channel has produced a flux estimate yet (the inverse solvers are warming up).
     NotReady = 19,
+    /// The pipeline's configuration checksum does not match its seal (an upset changed the sensor table, orbit or
+    /// solver settings). Recovery: initialise the pipeline again from the golden configuration.
+    ConfigurationCorrupted = 20,
+    /// A channel's state checksum does not match its seal. Recovery: initialise the pipeline again (the channels
+    /// warm up afresh).
+    StateCorrupted = 21,
+    /// The estimate failed its self-check or its dual execution disagreed (a transient upset during the solve).
+    /// Nothing was written; the next estimate may succeed.
+    SelfCheckFailed = 22,
 }
 
 impl thermatt_status {
@@ -74,6 +83,15 @@ impl thermatt_status {
             thermatt_status::BadGeometry => c"the epoch geometry is undefined (orbit inside the planet)",
             thermatt_status::NotEnoughSensors => c"too few healthy channels, or their normals do not span 3-D",
             thermatt_status::NotReady => c"no channel has a flux estimate yet (inverse solvers warming up)",
+            thermatt_status::ConfigurationCorrupted => {
+                c"configuration checksum mismatch (upset): initialise the pipeline again"
+            }
+            thermatt_status::StateCorrupted => {
+                c"channel state checksum mismatch (upset): initialise the pipeline again"
+            }
+            thermatt_status::SelfCheckFailed => {
+                c"the estimate failed its self-check or dual execution (transient upset)"
+            }
         }
     }
 }

@@ -364,6 +364,15 @@ pub fn orbital_frame_from_axes<T: RealField + Copy>(transversal: &Vector3<T>, ra
     Matrix3::from_rows(&[transversal.transpose(), radial.transpose(), b.transpose()])
 }
 
+impl<T: RealField + Copy> crate::integrity::Visit for Attitude<T> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let Attitude { pitch, yaw, roll } = self;
+        v.real(pitch);
+        v.real(yaw);
+        v.real(roll);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

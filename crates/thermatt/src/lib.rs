@@ -50,6 +50,7 @@ pub mod estimator;
 pub mod flux;
 pub mod frames;
 pub mod ihcp;
+pub mod integrity;
 pub mod orbit;
 pub mod planet;
 pub mod sensor;

@@ -688,6 +688,15 @@ impl Cursor<'_> {
     }
 }
 
+impl crate::integrity::Visit for UtcEpoch {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let UtcEpoch { mjd, seconds_of_day } = self;
+        // The day number is never flipped (an i32 out of the calendar's range is caught by the CRC).
+        v.tag(u64::from(mjd.unsigned_abs()) | (u64::from(*mjd < 0) << 32));
+        v.f64(seconds_of_day);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

@@ -1,6 +1,7 @@
 //! One module per `thermatt` subcommand. Each has a clap `Args` struct and a `run` function; the physics is in the
 //! core crate, these only parse, call and format.
 
+pub mod fault_inject;
 pub mod flux;
 pub mod geometry;
 pub mod ihcp;

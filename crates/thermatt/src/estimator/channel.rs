@@ -173,15 +173,37 @@ impl<T: RealField + Copy> Channel<T> {
     /// Whether the channel is still under a fault at estimate time `t_s`: the fault clears once
     /// `recovery_samples` good samples have arrived and every estimate around `t_s` was made from samples after
     /// the fault (t_s > t_fault + latency).
-    fn fault_at(&mut self, t_s: f64, cfg: &HealthConfig) -> Option<Exclusion> {
+    /// The fault that holds at `t_s`, if any: a fault holds until enough good samples arrived and `t_s` is past
+    /// the inverse solver's latency after it.
+    fn active_fault(&self, t_s: f64, cfg: &HealthConfig) -> Option<Exclusion> {
         let (reason, t_fault) = self.health.fault?;
         let recovered = self.health.good_since_fault >= cfg.recovery_samples && t_s > t_fault + self.latency_s();
-        if recovered {
+        (!recovered).then_some(reason)
+    }
+
+    /// Clears a fault that no longer holds at `t_s` (the estimator does this before aligning).
+    pub(crate) fn expire_fault(&mut self, t_s: f64, cfg: &HealthConfig) {
+        if self.health.fault.is_some() && self.active_fault(t_s, cfg).is_none() {
             self.health.fault = None;
-            None
-        } else {
-            Some(reason)
         }
+    }
+
+    /// Starts the channel afresh: inverse solver, history, last reading and health (its lifetime counters are
+    /// kept). Used to recover from corrupted state.
+    pub(crate) fn reset(&mut self) {
+        self.ihcp.reset();
+        self.clear_history();
+        self.last_reading = None;
+        self.health = ChannelHealth {
+            fault: None,
+            good_since_fault: 0,
+            last_accepted_t_s: None,
+            repeats: 0,
+            last_flags: Flags::NONE,
+            samples: self.health.samples,
+            rejected: self.health.rejected,
+            initialised_t_s: None,
+        };
     }
 
     /// The channel's flux at `t_s` (linear between the two estimates that bracket it), or why it cannot give one.
@@ -190,7 +212,7 @@ impl<T: RealField + Copy> Channel<T> {
         let Some(last) = self.health.last_accepted_t_s else {
             return Aligned::Excluded(Exclusion::NoData);
         };
-        if let Some(reason) = self.fault_at(t_s, cfg) {
+        if let Some(reason) = self.active_fault(t_s, cfg) {
             return Aligned::Excluded(reason);
         }
         if newest_sample_t_s - last > cfg.stale_after_s {
@@ -236,5 +258,40 @@ impl<T: RealField + Copy> Channel<T> {
     /// The time of the newest estimate, if the channel has one.
     pub fn newest_estimate_t_s(&self) -> Option<f64> {
         self.latest().map(FluxEstimate::t_s)
+    }
+}
+
+impl<T: RealField + Copy> Channel<T> {
+    /// Visits the words fixed at construction: the sensor spec, the plate and the inverse solver's model.
+    pub fn visit_config<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        crate::integrity::Visit::visit(&mut self.spec, v);
+        crate::integrity::Visit::visit(&mut self.plate, v);
+        self.ihcp.visit_config(v);
+    }
+
+    /// Visits the words that change with the samples: the inverse solver's buffers, the flux history and the
+    /// health.
+    pub fn visit_state<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        use crate::integrity::Visit;
+        let Channel {
+            spec: _,
+            plate: _,
+            ihcp,
+            history,
+            head,
+            last_reading,
+            health,
+        } = self;
+        ihcp.visit_state(v);
+        history.visit(v);
+        head.visit(v);
+        match last_reading {
+            None => v.tag(0),
+            Some(x) => {
+                v.tag(1);
+                v.real(x);
+            }
+        }
+        health.visit(v);
     }
 }

@@ -38,9 +38,12 @@
 //! is bit-identical for the same input.
 
 mod channel;
+mod integrity;
 mod provider;
 
+pub use crate::integrity::Protection;
 pub use channel::{Channel, ChannelHealth, HISTORY};
+pub use integrity::{NoUpset, Point, Reals, Rows, Upset, WATCHDOG};
 pub use provider::{EpochProvider, OrbitSource, SunSource};
 
 use crate::attitude::{
@@ -208,12 +211,14 @@ pub struct EstimatorConfig<T> {
     /// lies closest to the previous solution instead of the lowest J (tracking continuity); the estimate's
     /// `ambiguous` flag stays set.
     pub prefer_continuity: bool,
+    /// Upset protection: checksums, result self-check, dual execution (see [`integrity`](self#upsets)).
+    pub protection: Protection,
 }
 
 impl<T: RealField + Copy> EstimatorConfig<T> {
     /// Defaults for a nominal sampling interval `dt_s` and inverse-solver `future_steps`: the default solver, 4
     /// warm and 200 cold restarts, warm starts up to 60 s old, [`HealthConfig::for_interval`], continuity
-    /// preference on.
+    /// preference on, [`Protection::STANDARD`].
     pub fn for_interval(dt_s: f64, future_steps: usize) -> Self {
         EstimatorConfig {
             solver: RestartConfig::default(),
@@ -222,6 +227,7 @@ impl<T: RealField + Copy> EstimatorConfig<T> {
             warm_max_gap_s: 60.0,
             health: HealthConfig::for_interval(dt_s, future_steps),
             prefer_continuity: true,
+            protection: Protection::STANDARD,
         }
     }
 }
@@ -375,6 +381,38 @@ pub enum EstimatorError {
     Attitude(AttitudeError),
     /// The solve produced a non-finite attitude or cost (never expected; guards the no-NaN contract).
     NonFiniteOutput,
+    /// The configuration's checksum does not match its seal: an upset changed the sensor table, orbit or solver
+    /// settings. Rebuild the estimator from the golden configuration.
+    ConfigurationCorrupted {
+        /// The CRC-32C sealed at set-up.
+        stored: u32,
+        /// The CRC-32C now.
+        computed: u32,
+    },
+    /// A channel's state (or, for `channel: None`, the previous solution) does not match its seal. Call
+    /// [`Estimator::recover_state`].
+    StateCorrupted {
+        /// The channel, or `None` for the estimator's own state.
+        channel: Option<usize>,
+        /// The CRC-32C sealed after the last change.
+        stored: u32,
+        /// The CRC-32C now.
+        computed: u32,
+    },
+    /// The residual recomputed from the verified inputs differs from the solver's ([`Protection::self_check`]).
+    SelfCheckFailed {
+        /// The solver's J (W²/m⁴).
+        reported: f64,
+        /// The recomputed J (W²/m⁴).
+        recomputed: f64,
+    },
+    /// The two runs of a dual execution disagree ([`Protection::dual_execution`]).
+    DualMismatch {
+        /// CRC-32C of the first run's outputs.
+        first: u32,
+        /// CRC-32C of the second run's outputs (0 if it failed).
+        second: u32,
+    },
 }
 
 impl fmt::Display for EstimatorError {
@@ -417,6 +455,33 @@ impl fmt::Display for EstimatorError {
             EstimatorError::Ihcp(e) => write!(f, "inverse heat conduction: {e}"),
             EstimatorError::Attitude(e) => write!(f, "attitude solver: {e}"),
             EstimatorError::NonFiniteOutput => f.write_str("the solve produced a non-finite result"),
+            EstimatorError::ConfigurationCorrupted { stored, computed } => write!(
+                f,
+                "configuration corrupted: CRC {computed:#010x}, sealed {stored:#010x}; rebuild from the golden copy"
+            ),
+            EstimatorError::StateCorrupted {
+                channel,
+                stored,
+                computed,
+            } => match channel {
+                Some(m) => write!(
+                    f,
+                    "channel {m} state corrupted: CRC {computed:#010x}, sealed {stored:#010x}"
+                ),
+                None => write!(
+                    f,
+                    "estimator state corrupted: CRC {computed:#010x}, sealed {stored:#010x}"
+                ),
+            },
+            EstimatorError::SelfCheckFailed { reported, recomputed } => {
+                write!(
+                    f,
+                    "self-check failed: solver J = {reported} W²/m⁴, recomputed {recomputed} W²/m⁴"
+                )
+            }
+            EstimatorError::DualMismatch { first, second } => {
+                write!(f, "dual execution mismatch: outputs {first:#010x} and {second:#010x}")
+            }
         }
     }
 }
@@ -442,6 +507,7 @@ pub struct Estimator<T, R> {
     rng: R,
     previous: Option<Previous<T>>,
     newest_sample_t_s: f64,
+    seals: integrity::Seals,
 }
 
 fn to_f64<T: RealField + Copy>(x: T) -> f64 {
@@ -451,7 +517,7 @@ fn to_f64<T: RealField + Copy>(x: T) -> f64 {
 impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
     /// An estimator without channels; add them with [`Estimator::add_channel`].
     pub fn new(provider: EpochProvider, config: EstimatorConfig<T>, rng: R) -> Self {
-        Estimator {
+        let mut e = Estimator {
             channels: [None; MAX_CHANNELS],
             count: 0,
             provider,
@@ -459,7 +525,10 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             rng,
             previous: None,
             newest_sample_t_s: f64::NEG_INFINITY,
-        }
+            seals: integrity::Seals::default(),
+        };
+        e.seal_all();
+        e
     }
 
     /// Adds a channel: plate `spec` with body-frame normal `normal_body`, inverse solver configured by `beck`.
@@ -470,6 +539,9 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         normal_body: Vector3<T>,
         beck: BeckConfig,
     ) -> Result<usize, EstimatorError> {
+        if self.config.protection.checksums {
+            self.verify()?;
+        }
         let index = self.count;
         let slot = self
             .channels
@@ -477,6 +549,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             .ok_or(EstimatorError::TooManyChannels { max: MAX_CHANNELS })?;
         *slot = Some(Channel::new(spec, normal_body, beck)?);
         self.count += 1;
+        self.seal_all();
         Ok(index)
     }
 
@@ -503,12 +576,23 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
     /// Forgets the previous solution, so that the next estimate starts cold.
     pub fn forget_solution(&mut self) {
         self.previous = None;
+        self.seals.core = self.core_crc();
     }
 
     /// Feeds one sample to channel `index`; returns the inverse solver's flags on it.
+    ///
+    /// With [`Protection::checksums`] the channel's state seal is verified first
+    /// ([`EstimatorError::StateCorrupted`]) and renewed after.
     pub fn push(&mut self, index: usize, sample: Sample<T>) -> Result<Flags, EstimatorError> {
         let count = self.count;
         let health = self.config.health;
+        let checksums = self.config.protection.checksums;
+        if index >= count {
+            return Err(EstimatorError::NoSuchChannel { index, count });
+        }
+        if checksums {
+            self.verify_channel(index)?;
+        }
         let ch = self
             .channels
             .get_mut(index)
@@ -517,6 +601,9 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let flags = ch.push(sample, &health);
         if !flags.contains(Flags::REJECTED) && sample.t_s > self.newest_sample_t_s {
             self.newest_sample_t_s = sample.t_s;
+        }
+        if checksums {
+            self.seal_channel(index);
         }
         Ok(flags)
     }
@@ -593,19 +680,19 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         any.is_finite().then_some(any)
     }
 
-    /// Estimates at [`Estimator::aligned_time`].
-    pub fn estimate_latest(&mut self) -> Result<Estimate<T>, EstimatorError> {
-        let t = self.aligned_time().ok_or(EstimatorError::NoEstimates)?;
-        self.estimate(t)
-    }
-
-    /// Estimates the attitude at `t_s`. See the module docs for alignment, exclusion and warm starts.
-    pub fn estimate(&mut self, t_s: f64) -> Result<Estimate<T>, EstimatorError> {
+    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG; returns the
+    /// estimate and the warm start it leaves for the next one.
+    fn estimate_once<U: Upset>(
+        &mut self,
+        t_s: f64,
+        upset: &mut U,
+    ) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
         if !t_s.is_finite() {
             return Err(EstimatorError::NonFiniteTime { t_s });
         }
         let geometry = self.provider.geometry(t_s)?;
-        let ctx = self.provider.context::<T>(&geometry)?;
+        let mut ctx = self.provider.context::<T>(&geometry)?;
+        upset.at(Point::Context, &mut ctx);
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
 
@@ -634,6 +721,8 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             }
         }
 
+        upset.at(Point::Aligned, &mut (Reals(&mut measured), Reals(&mut sigma)));
+
         let warm = self.previous.filter(|p| {
             let gap = t_s - p.t_s;
             gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || geometry.in_shadow)
@@ -646,6 +735,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             &exclusions,
             warm_start.as_ref().map_or(&[][..], |s| &s[..]),
             warm.is_none(),
+            upset,
         )?;
 
         // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
@@ -665,7 +755,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
                     if !(span(self.plates(fewer).as_slice(), fewer.count()) > SPAN_TOLERANCE) {
                         continue;
                     }
-                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &exclusions, &starts, false) else {
+                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &exclusions, &starts, false, upset) else {
                         continue;
                     };
                     run.descents += r2.descents;
@@ -707,12 +797,12 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
                 *slot = r;
             }
         }
-        self.previous = Some(Previous {
+        let previous = Previous {
             t_s,
             attitude,
             yaw_determined: sol.determined[1],
-        });
-        Ok(Estimate {
+        };
+        let estimate = Estimate {
             t_s,
             data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
             attitude,
@@ -740,7 +830,8 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             continuity_choice: run.continuity,
             descents: run.descents,
             evaluations: run.evaluations,
-        })
+        };
+        Ok((estimate, previous))
     }
 
     /// The largest normalised residual |r_m| / s_m of a run over the channels in `mask` and the sum of their
@@ -784,7 +875,8 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         out
     }
 
-    fn solve_subset(
+    #[allow(clippy::too_many_arguments)]
+    fn solve_subset<U: Upset>(
         &mut self,
         ctx: &crate::flux::EpochContext<T>,
         mask: ChannelMask,
@@ -792,6 +884,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         starts: &[Attitude<T>],
         cold: bool,
+        upset: &mut U,
     ) -> Result<Run<T>, EstimatorError> {
         let packed = self.plates(mask);
         let n = packed.len;
@@ -829,7 +922,8 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         let (Some(plates), Some(q)) = (plates.get(..n), q.get(..n)) else {
             return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };
-        let model = PlateModel::new(ctx, plates);
+        let plain = PlateModel::new(ctx, plates);
+        let model = integrity::Hooked::new(&plain, upset);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
         let mut cfg = self.config.solver;
         cfg.restarts = if cold {
@@ -869,6 +963,45 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             evaluations: solution.evaluations,
         })
     }
+}
+
+impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
+    /// Estimates at [`Estimator::aligned_time`].
+    pub fn estimate_latest(&mut self) -> Result<Estimate<T>, EstimatorError> {
+        let t = self.aligned_time().ok_or(EstimatorError::NoEstimates)?;
+        self.estimate(t)
+    }
+
+    /// Estimates the attitude at `t_s`. See the module docs for alignment, exclusion, warm starts and upset
+    /// protection.
+    pub fn estimate(&mut self, t_s: f64) -> Result<Estimate<T>, EstimatorError> {
+        self.estimate_with_upset(t_s, &mut NoUpset)
+    }
+}
+
+/// J (W²/m⁴) of `attitude` against the first `n` of `measured`, over the first `n` of `plates` in the epoch `ctx`.
+fn residual_cost<T: RealField + Copy>(
+    ctx: &crate::flux::EpochContext<T>,
+    plates: &[Option<Plate<T>>; MAX_CHANNELS],
+    measured: &[T; MAX_CHANNELS],
+    n: usize,
+    attitude: &Attitude<T>,
+) -> Result<T, EstimatorError> {
+    let Some(filler) = plates.first().copied().flatten() else {
+        return Err(EstimatorError::NonFiniteOutput);
+    };
+    let mut packed = [filler; MAX_CHANNELS];
+    for (slot, p) in packed.iter_mut().zip(plates.iter()) {
+        if let Some(p) = p {
+            *slot = *p;
+        }
+    }
+    let (Some(packed), Some(q)) = (packed.get(..n), measured.get(..n)) else {
+        return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
+    };
+    let model = PlateModel::new(ctx, packed);
+    let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
+    Ok(problem.evaluate(attitude).map_err(EstimatorError::Attitude)?.cost)
 }
 
 /// Plates of a channel subset, packed.
@@ -911,3 +1044,5 @@ fn span<T: RealField + Copy>(plates: &[Option<Plate<T>>], n: usize) -> f64 {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_integrity;

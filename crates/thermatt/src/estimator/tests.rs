@@ -109,16 +109,28 @@ fn simulate(
     rows
 }
 
+/// Fault-free readings of `seconds` seconds from argument of latitude `u0_deg` (seed 3).
+pub(super) fn simulate_rows(u0_deg: f64, seconds: usize) -> Vec<(f64, [Option<f64>; 6])> {
+    simulate(u0_deg, seconds, 3, SIGMA_K, &no_fault)
+}
+
 fn no_fault(_: usize, _: f64, v: f64) -> Option<f64> {
     Some(v)
 }
 
 fn estimator<T: RealField + Copy>(u0_deg: f64, seed: u64) -> Estimator<T, Xoshiro256PlusPlus> {
-    let mut e = Estimator::new(
-        provider(u0_deg),
-        EstimatorConfig::for_interval(DT_S, FUTURE_STEPS),
-        Xoshiro256PlusPlus::seed_from_u64(seed),
-    );
+    estimator_with(u0_deg, seed, crate::integrity::Protection::STANDARD)
+}
+
+/// [`estimator`] with the given upset protection.
+pub(super) fn estimator_with<T: RealField + Copy>(
+    u0_deg: f64,
+    seed: u64,
+    protection: crate::integrity::Protection,
+) -> Estimator<T, Xoshiro256PlusPlus> {
+    let mut cfg = EstimatorConfig::for_interval(DT_S, FUTURE_STEPS);
+    cfg.protection = protection;
+    let mut e = Estimator::new(provider(u0_deg), cfg, Xoshiro256PlusPlus::seed_from_u64(seed));
     let spec = drtp1();
     let mut beck = BeckConfig::new(&spec, DT_S, SIGMA_K, FUTURE_STEPS);
     beck.quantum_k = QUANTUM_K;

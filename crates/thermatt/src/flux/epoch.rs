@@ -339,3 +339,53 @@ impl<T: RealField + Copy, const Q: usize> EpochContext<T, Q> {
         &self.info
     }
 }
+
+impl<T: RealField + Copy, const Q: usize> crate::integrity::Visit for EpochContext<T, Q> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        use crate::integrity::vector3;
+        let EpochContext {
+            sun,
+            solar_flux,
+            albedo,
+            diffuse,
+            reflection,
+            in_shadow,
+            ir_c1,
+            ir_c2,
+            model,
+            quadrature,
+            info: _,
+        } = self;
+        vector3(sun, v);
+        v.real(solar_flux);
+        v.real(albedo);
+        let DiffuseConstants {
+            sin_t0,
+            cos_t0,
+            theta0,
+            f2_over_sin2,
+            f3,
+        } = diffuse;
+        for x in [sin_t0, cos_t0, theta0, f2_over_sin2, f3] {
+            v.real(x);
+        }
+        match reflection {
+            Reflection::Diffuse => v.tag(0),
+            Reflection::Specular { k, glint } => {
+                v.tag(1);
+                v.real(k);
+                vector3(glint, v);
+            }
+            Reflection::Shadow => v.tag(2),
+            Reflection::Quadrature => v.tag(3),
+        }
+        crate::integrity::Visit::visit(in_shadow, v);
+        v.real(ir_c1);
+        v.real(ir_c2);
+        v.tag(match model {
+            AlbedoModel::Dissertation => 0,
+            AlbedoModel::Quadrature => 1,
+        });
+        crate::integrity::Visit::visit(quadrature, v);
+    }
+}

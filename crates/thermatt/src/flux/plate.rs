@@ -145,6 +145,19 @@ pub fn cubesat6<T: RealField + Copy>() -> [Plate<T>; 6] {
     ]
 }
 
+impl<T: RealField + Copy> crate::integrity::Visit for Plate<T> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let Plate {
+            normal_body,
+            absorptivity,
+            emissivity,
+        } = self;
+        crate::integrity::vector3(normal_body, v);
+        v.real(absorptivity);
+        v.real(emissivity);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

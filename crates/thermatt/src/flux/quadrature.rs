@@ -201,6 +201,17 @@ fn sunlit_interval(a: f64, b: f64, alpha_max: f64) -> Option<(f64, f64)> {
     }
 }
 
+impl<T: RealField + Copy, const Q: usize> crate::integrity::Visit for QuadratureTable<T, Q> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let QuadratureTable { nodes, len } = self;
+        for Node { direction, weight } in nodes.iter_mut() {
+            crate::integrity::vector3(direction, v);
+            v.real(weight);
+        }
+        crate::integrity::Visit::visit(len, v);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

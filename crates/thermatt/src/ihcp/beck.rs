@@ -669,3 +669,84 @@ impl<T: RealField + Copy> PlateEstimator<T> {
         }
     }
 }
+
+impl<T: RealField + Copy, const N: usize, const R: usize> SequentialBeck<T, N, R> {
+    /// Visits the words fixed at construction: the plate model, the configuration and σ_T.
+    pub fn visit_config<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        crate::integrity::Visit::visit(&mut self.model, v);
+        crate::integrity::Visit::visit(&mut self.cfg, v);
+        v.real(&mut self.sigma_k);
+    }
+
+    /// Visits the words that change with the samples.
+    pub fn visit_state<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        use crate::integrity::{reals, Visit};
+        let SequentialBeck {
+            model: _,
+            cfg: _,
+            sigma_k: _,
+            state_k,
+            state_t_s,
+            q_prev,
+            buf_t_s,
+            buf_y_k,
+            buf_front_k,
+            buf_has_front,
+            len,
+            initialised,
+            last_t_s,
+            last_y_k,
+            last_front_k,
+            pending,
+            rejects,
+            estimates,
+            kappa,
+        } = self;
+        reals(state_k, v);
+        v.f64(state_t_s);
+        v.real(q_prev);
+        buf_t_s.visit(v);
+        reals(buf_y_k, v);
+        reals(buf_front_k, v);
+        buf_has_front.visit(v);
+        len.visit(v);
+        initialised.visit(v);
+        v.f64(last_t_s);
+        v.real(last_y_k);
+        match last_front_k {
+            None => v.tag(0),
+            Some(x) => {
+                v.tag(1);
+                v.real(x);
+            }
+        }
+        pending.visit(v);
+        rejects.visit(v);
+        estimates.visit(v);
+        reals(kappa, v);
+    }
+}
+
+impl<T: RealField + Copy> PlateEstimator<T> {
+    /// Visits the words fixed at construction (see [`SequentialBeck::visit_config`]).
+    pub fn visit_config<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        match self {
+            PlateEstimator::Lumped(b) => {
+                v.tag(0);
+                b.visit_config(v);
+            }
+            PlateEstimator::Slab(b) => {
+                v.tag(1);
+                b.visit_config(v);
+            }
+        }
+    }
+
+    /// Visits the words that change with the samples.
+    pub fn visit_state<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        match self {
+            PlateEstimator::Lumped(b) => b.visit_state(v),
+            PlateEstimator::Slab(b) => b.visit_state(v),
+        }
+    }
+}

@@ -382,6 +382,60 @@ impl KeplerOrbit {
     }
 }
 
+impl crate::integrity::Visit for OrbitElements {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let OrbitElements {
+            perigee_altitude_m,
+            apogee_altitude_m,
+            raan_rad,
+            inclination_rad,
+            arg_perigee_rad,
+        } = self;
+        for x in [
+            perigee_altitude_m,
+            apogee_altitude_m,
+            raan_rad,
+            inclination_rad,
+            arg_perigee_rad,
+        ] {
+            v.f64(x);
+        }
+    }
+}
+
+impl crate::integrity::Visit for KeplerOrbit {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let KeplerOrbit {
+            elements,
+            mu_m3_s2,
+            mean_radius_m,
+            perigee_radius_m,
+            apogee_radius_m,
+            semi_major_axis_m,
+            eccentricity,
+            semi_latus_rectum_m,
+            mean_motion_rad_s,
+            mean_anomaly_at_node_rad,
+            velocity_scale_m_s,
+        } = self;
+        crate::integrity::Visit::visit(elements, v);
+        for x in [
+            mu_m3_s2,
+            mean_radius_m,
+            perigee_radius_m,
+            apogee_radius_m,
+            semi_major_axis_m,
+            eccentricity,
+            semi_latus_rectum_m,
+            mean_motion_rad_s,
+            mean_anomaly_at_node_rad,
+            velocity_scale_m_s,
+        ] {
+            v.f64(x);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

@@ -268,6 +268,23 @@ fn parse_error(e: &sgp4::TleError) -> OrbitError {
     }
 }
 
+impl crate::integrity::Visit for TleOrbit {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let TleOrbit {
+            constants,
+            epoch,
+            norad_id,
+            mean_radius_m,
+        } = self;
+        // The SGP4 constants are a foreign type without public fields: they are checksummed through their Debug
+        // text (every float prints its shortest round-trip form, so any bit change shows) and never flipped.
+        v.debug(constants);
+        crate::integrity::Visit::visit(epoch, v);
+        v.tag(*norad_id);
+        v.f64(mean_radius_m);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

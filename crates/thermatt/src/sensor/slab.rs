@@ -426,6 +426,26 @@ impl<T: RealField + Copy, const N: usize> Slab<T, N> {
     }
 }
 
+impl<T: RealField + Copy, const N: usize> crate::integrity::Visit for SlabModel<T, N> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        let SlabModel {
+            spec,
+            dx_m,
+            width_m,
+            eps_sigma,
+            h_back,
+            t_struct_k,
+            theta,
+        } = self;
+        crate::integrity::Visit::visit(spec, v);
+        v.real(dx_m);
+        crate::integrity::reals(width_m, v);
+        for x in [eps_sigma, h_back, t_struct_k, theta] {
+            v.real(x);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

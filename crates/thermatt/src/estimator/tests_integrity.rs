@@ -1,0 +1,156 @@
+//! Upset protection of the estimator: seals, recovery, self-check and dual execution (issue 11). The statistical
+//! fault-injection campaign is `thermatt fault-inject` (host-tests/tests/fault_injection.rs runs a CI-sized one).
+
+extern crate std;
+
+use super::tests::{estimator_with, simulate_rows};
+use super::*;
+use crate::integrity::{BitFlip, Protection};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::vec::Vec;
+
+/// An estimator fed 90 s of the case-2 pass (sunlit), with `protection`; and the time to estimate at.
+fn warmed(protection: Protection) -> (Estimator<f64, Xoshiro256PlusPlus>, f64) {
+    let mut e = estimator_with::<f64>(218.0, 7, protection);
+    for (t, row) in simulate_rows(218.0, 90) {
+        for (m, v) in row.iter().enumerate() {
+            if let Some(v) = v {
+                e.push(m, Sample::new(t, *v)).unwrap();
+            }
+        }
+    }
+    let t = e.aligned_time().unwrap();
+    (e, t)
+}
+
+fn same(a: &Estimate<f64>, b: &Estimate<f64>) -> bool {
+    a.attitude.as_array().map(f64::to_bits) == b.attitude.as_array().map(f64::to_bits)
+        && a.cost.to_bits() == b.cost.to_bits()
+        && a.evaluations == b.evaluations
+}
+
+#[test]
+fn protection_levels_do_not_change_the_estimate() {
+    let mut out = Vec::new();
+    for p in [Protection::NONE, Protection::STANDARD, Protection::FULL] {
+        let (mut e, t) = warmed(p);
+        out.push(e.estimate(t).unwrap());
+    }
+    assert!(same(&out[0], &out[1]) && same(&out[0], &out[2]), "{:?}", out);
+}
+
+#[test]
+fn every_configuration_bit_flip_is_caught_before_the_solve() {
+    let (e0, t) = warmed(Protection::STANDARD);
+    let mut probe = e0.clone();
+    let mut count = BitFlip::count();
+    probe.configuration_words(&mut count);
+    assert!(count.seen > 1000, "only {} configuration bits", count.seen);
+    // Every 97th bit (a prime stride reaches every word and every bit position): all are caught.
+    for bit in (0..count.seen).step_by(97) {
+        let mut e = e0.clone();
+        e.configuration_words(&mut BitFlip::at(bit));
+        match e.estimate(t) {
+            Err(EstimatorError::ConfigurationCorrupted { stored, computed }) => assert_ne!(stored, computed),
+            other => panic!("bit {bit}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn state_flips_are_caught_and_recovery_restarts_the_channels() {
+    let (e0, t) = warmed(Protection::STANDARD);
+    let mut probe = e0.clone();
+    let mut count = BitFlip::count();
+    probe.state_words(&mut count);
+    for bit in (0..count.seen).step_by(89) {
+        let mut e = e0.clone();
+        e.state_words(&mut BitFlip::at(bit));
+        assert!(
+            matches!(e.estimate(t), Err(EstimatorError::StateCorrupted { .. })),
+            "bit {bit} of the state undetected"
+        );
+        // A push to a corrupted channel is refused too, or the push is to a healthy one.
+        e.recover_state();
+        assert!(e.verify().is_ok());
+        assert!(e.previous.is_none());
+        assert!(e
+            .channels
+            .iter()
+            .flatten()
+            .all(|c| c.health().last_accepted_t_s.is_none()));
+    }
+}
+
+#[test]
+fn unprotected_estimator_returns_a_corrupted_estimate() {
+    // The baseline the protections are measured against: with protection off, a flip in a plate normal changes
+    // the estimate and nothing reports it.
+    let (e0, t) = warmed(Protection::NONE);
+    let reference = e0.clone().estimate(t).unwrap();
+    let mut e = e0.clone();
+    let Some(Some(ch)) = e.channels.get_mut(0) else {
+        panic!("no channel 0")
+    };
+    // Channel configuration words: the spec, then the plate, whose first word is the normal's x. Bit 51 is the
+    // top mantissa bit: a unit component becomes 1.5 (or 0.5 ↔ 0.75), a flux change of tens of per cent.
+    let mut spec = *ch.spec();
+    let spec_bits = BitFlip::bits_of(&mut spec);
+    let mut flip = BitFlip::at(spec_bits + 51);
+    ch.visit_config(&mut flip);
+    assert!(flip.flipped);
+    let x = e.estimate(t).unwrap();
+    assert!(!same(&x, &reference), "the flip changed nothing");
+}
+
+#[test]
+fn dual_execution_catches_a_flip_in_one_run() {
+    struct OneFlip {
+        at: usize,
+        done: bool,
+    }
+    impl Upset for OneFlip {
+        fn at<W: crate::integrity::Visit + ?Sized>(&mut self, point: Point, words: &mut W) {
+            if let (false, Point::Evaluation(n)) = (self.done, point) {
+                if n == self.at {
+                    // Bit 51: the top mantissa bit of the first flux, a change of tens of per cent.
+                    words.visit(&mut BitFlip::at(51));
+                    self.done = true;
+                }
+            }
+        }
+    }
+    let (e0, t) = warmed(Protection::FULL);
+    let reference = e0.clone().estimate(t).unwrap();
+    let mut caught = 0;
+    for at in [0, 3, 10, 30] {
+        let mut e = e0.clone();
+        let mut u = OneFlip { at, done: false };
+        match e.estimate_with_upset(t, &mut u) {
+            Err(EstimatorError::DualMismatch { first, second }) => {
+                assert_ne!(first, second);
+                caught += 1;
+            }
+            Ok(x) => assert!(same(&x, &reference), "flip at evaluation {at} escaped"),
+            Err(other) => panic!("{other}"),
+        }
+    }
+    assert!(caught > 0, "no flip changed the outputs");
+}
+
+#[test]
+fn self_check_catches_a_corrupted_aligned_flux() {
+    struct Aligned;
+    impl Upset for Aligned {
+        fn at<W: crate::integrity::Visit + ?Sized>(&mut self, point: Point, words: &mut W) {
+            if point == Point::Aligned {
+                words.visit(&mut BitFlip::at(50));
+            }
+        }
+    }
+    let (mut e, t) = warmed(Protection::STANDARD);
+    assert!(matches!(
+        e.estimate_with_upset(t, &mut Aligned),
+        Err(EstimatorError::SelfCheckFailed { .. })
+    ));
+}
