@@ -174,12 +174,13 @@ static void status_paths(void) {
     CHECK_STATUS(thermatt_solve(ctx, NULL), THERMATT_STATUS_SENSORS_DO_NOT_SPAN);
 
     /* every status has a distinct static description */
-    for (i = 0; i <= (unsigned)THERMATT_STATUS_NOT_READY; ++i) {
+    for (i = 0; i <= (unsigned)THERMATT_STATUS_SELF_CHECK_FAILED; ++i) {
         const char *s = thermatt_status_str(i);
         CHECK(s != NULL && strlen(s) > 0);
         if (i > 0) CHECK(strcmp(s, thermatt_status_str(i - 1)) != 0);
     }
     CHECK(strcmp(thermatt_status_str(9999u), "unknown status code") == 0);
+    CHECK(strcmp(thermatt_status_str((uint32_t)THERMATT_STATUS_SELF_CHECK_FAILED + 1u), "unknown status code") == 0);
 }
 
 int main(int argc, char **argv) {

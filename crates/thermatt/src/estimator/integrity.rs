@@ -383,22 +383,24 @@ impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
     /// fluxes, and compares it with the solver's. The two are the same arithmetic on the same inputs, so any
     /// difference beyond rounding (64 ε relative, plus 64 ε W²/m⁴) means an upset hit the solve.
     fn self_check(&mut self, e: &Estimate<T>) -> Result<(), EstimatorError> {
-        // The aligned fluxes again, from the (verified) channel state: an upset of the aligned buffer shows here.
+        // The aligned fluxes and σ again, from the (verified) channel state, for every channel (σ steers the
+        // outlier test, so an excluded channel's values count too): an upset of the aligned buffers shows here.
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
         for (m, slot) in self.channels.iter_mut().enumerate().take(self.count) {
-            let (true, Some(ch)) = (e.used.contains(m), slot.as_mut()) else {
-                continue;
-            };
-            let reported = e.measured_w_m2.get(m).copied().unwrap_or(T::zero());
+            let Some(ch) = slot.as_mut() else { continue };
+            let reported = (
+                e.measured_w_m2.get(m).copied().unwrap_or(T::zero()),
+                e.sigma_w_m2.get(m).copied().unwrap_or(T::zero()),
+            );
             let again = match ch.align(e.t_s, newest, &health) {
-                super::channel::Aligned::Flux(q, _) => q.max(T::zero()),
-                super::channel::Aligned::Excluded(_) => -T::one(),
+                super::channel::Aligned::Flux(q, s) => (q.max(T::zero()), s),
+                super::channel::Aligned::Excluded(_) => (T::zero(), T::zero()),
             };
             if again != reported {
                 return Err(EstimatorError::SelfCheckFailed {
-                    reported: super::to_f64(reported),
-                    recomputed: super::to_f64(again),
+                    reported: super::to_f64(reported.0),
+                    recomputed: super::to_f64(again.0),
                 });
             }
         }
