@@ -40,6 +40,9 @@ fn estimator_status(e: EstimatorError) -> S {
         EstimatorError::ConfigurationCorrupted { .. } => S::ConfigurationCorrupted,
         EstimatorError::StateCorrupted { .. } => S::StateCorrupted,
         EstimatorError::SelfCheckFailed { .. } | EstimatorError::DualMismatch { .. } => S::SelfCheckFailed,
+        // The FFI builds the core with `smart-policy`, so this is never returned; a policy the build lacks is a
+        // configuration out of range.
+        EstimatorError::PolicyUnavailable { .. } => S::OutOfRange,
     }
 }
 

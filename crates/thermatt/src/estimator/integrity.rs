@@ -20,7 +20,7 @@
 //! [`Estimator::recover_state`], which re-initialises every channel's inverse solver and history (the channels
 //! warm up again) and forgets the warm start.
 
-use super::{Estimate, Estimator, EstimatorError, Previous, MAX_CHANNELS};
+use super::{Channel, Estimate, Estimator, EstimatorError, Previous, MAX_CHANNELS};
 use crate::attitude::{AttitudeError, FluxModel, Observability};
 use crate::frames::Attitude;
 use crate::integrity::{Crc, Protection, Visit, Visitor};
@@ -165,7 +165,11 @@ impl<T: RealField + Copy, M: FluxModel<T>, U: Upset> FluxModel<T> for Hooked<'_,
     }
 }
 
-impl<T: RealField + Copy, R> Visit for Estimator<T, R> {
+impl<T, R, const Q: usize, C> Visit for Estimator<T, R, Q, C>
+where
+    T: RealField + Copy,
+    C: AsRef<[Option<Channel<T>>]> + AsMut<[Option<Channel<T>>]>,
+{
     /// The configuration, then every channel's state, then the previous solution (the RNG is not visited: it is
     /// generic, and an upset there only changes which random restarts run).
     fn visit<V: Visitor>(&mut self, v: &mut V) {
@@ -177,7 +181,11 @@ impl<T: RealField + Copy, R> Visit for Estimator<T, R> {
     }
 }
 
-impl<T: RealField + Copy, R> Estimator<T, R> {
+impl<T, R, const Q: usize, C> Estimator<T, R, Q, C>
+where
+    T: RealField + Copy,
+    C: AsRef<[Option<Channel<T>>]> + AsMut<[Option<Channel<T>>]>,
+{
     /// Offers the configuration's words to `v`: the provider, the settings, the channel count and every channel's
     /// sensor spec, plate and inverse-solver model. The configuration seal is the CRC of exactly these.
     pub fn configuration_words<V: Visitor>(&mut self, v: &mut V) {
@@ -198,7 +206,7 @@ impl<T: RealField + Copy, R> Estimator<T, R> {
         self.config.visit(v);
         // The count bounds every loop over the channels; it is checksummed but never flipped.
         v.tag(self.count as u64);
-        for ch in self.channels.iter_mut() {
+        for ch in self.channels.as_mut().iter_mut() {
             match ch {
                 None => v.tag(0),
                 Some(c) => {
@@ -210,7 +218,7 @@ impl<T: RealField + Copy, R> Estimator<T, R> {
     }
 
     fn visit_channel_state<V: Visitor>(&mut self, m: usize, v: &mut V) {
-        if let Some(Some(ch)) = self.channels.get_mut(m) {
+        if let Some(Some(ch)) = self.channels.as_mut().get_mut(m) {
             ch.visit_state(v);
         }
     }
@@ -309,7 +317,7 @@ impl<T: RealField + Copy, R> Estimator<T, R> {
     /// again), the warm start is forgotten, and everything is re-sealed. The configuration is kept: verify it
     /// first, since a corrupted configuration needs a rebuild instead.
     pub fn recover_state(&mut self) {
-        for ch in self.channels.iter_mut().flatten() {
+        for ch in self.channels.as_mut().iter_mut().flatten() {
             ch.reset();
         }
         self.previous = None;
@@ -318,7 +326,12 @@ impl<T: RealField + Copy, R> Estimator<T, R> {
     }
 }
 
-impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
+impl<T, R, const Q: usize, C> Estimator<T, R, Q, C>
+where
+    T: RealField + Copy,
+    R: RngCore + Clone,
+    C: AsRef<[Option<Channel<T>>]> + AsMut<[Option<Channel<T>>]>,
+{
     /// [`Estimator::estimate`] with a fault-injection hook called at each [`Point`]. For test harnesses; flight
     /// code calls [`Estimator::estimate`], which passes [`NoUpset`].
     pub fn estimate_with_upset<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<Estimate<T>, EstimatorError> {
@@ -331,7 +344,7 @@ impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
         // leave the sealed channel state untouched and step 4 can verify it.
         let health = self.config.health;
         for m in 0..self.count {
-            if let Some(Some(ch)) = self.channels.get_mut(m) {
+            if let Some(Some(ch)) = self.channels.as_mut().get_mut(m) {
                 ch.expire_fault(t_s, &health);
             }
             if protection.checksums {
@@ -387,7 +400,7 @@ impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
         // outlier test, so an excluded channel's values count too): an upset of the aligned buffers shows here.
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
-        for (m, slot) in self.channels.iter_mut().enumerate().take(self.count) {
+        for (m, slot) in self.channels.as_mut().iter_mut().enumerate().take(self.count) {
             let Some(ch) = slot.as_mut() else { continue };
             let reported = (
                 e.measured_w_m2.get(m).copied().unwrap_or(T::zero()),
@@ -404,13 +417,10 @@ impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
                 });
             }
         }
-        let geometry = self.provider.geometry(e.t_s)?;
-        let ctx = self.provider.context::<T>(&geometry)?;
-        let packed = self.plates(e.used);
-        let mut plates = [None; MAX_CHANNELS];
-        for (slot, p) in plates.iter_mut().zip(packed.as_slice()) {
-            *slot = *p;
-        }
+        let (ctx, _) = self.epoch(e.t_s)?;
+        let Some((plates, n)) = self.plates(e.used) else {
+            return Err(EstimatorError::NonFiniteOutput);
+        };
         let mut measured = [T::zero(); MAX_CHANNELS];
         let mut k = 0usize;
         for (m, &q) in e.measured_w_m2.iter().enumerate().take(self.count) {
@@ -421,7 +431,10 @@ impl<T: RealField + Copy, R: RngCore + Clone> Estimator<T, R> {
                 k += 1;
             }
         }
-        let recomputed = super::residual_cost(&ctx, &plates, &measured, k, &e.attitude)?;
+        let (Some(plates), Some(measured)) = (plates.get(..n), measured.get(..n)) else {
+            return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
+        };
+        let recomputed = super::residual_cost(&ctx, plates, measured, &e.attitude)?;
         let eps = T::default_epsilon() * nalgebra::convert::<f64, T>(64.0);
         let tolerance = eps * (e.cost.abs() + T::one());
         let unit = (e.quaternion.into_inner().norm() - T::one()).abs() <= eps;
