@@ -182,10 +182,13 @@ impl<T: RealField + Copy> Channel<T> {
     }
 
     /// Clears a fault that no longer holds at `t_s` (the estimator does this before aligning).
-    pub(crate) fn expire_fault(&mut self, t_s: f64, cfg: &HealthConfig) {
+    /// Returns whether it cleared one.
+    pub(crate) fn expire_fault(&mut self, t_s: f64, cfg: &HealthConfig) -> bool {
         if self.health.fault.is_some() && self.active_fault(t_s, cfg).is_none() {
             self.health.fault = None;
+            return true;
         }
+        false
     }
 
     /// Starts the channel afresh: inverse solver, history, last reading and health (its lifetime counters are

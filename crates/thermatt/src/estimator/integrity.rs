@@ -246,6 +246,15 @@ where
         c.finish()
     }
 
+    /// The protection in force: the configured one, or none without the `upset-protection` feature.
+    pub(crate) fn protection(&self) -> Protection {
+        if cfg!(feature = "upset-protection") {
+            self.config.protection
+        } else {
+            Protection::NONE
+        }
+    }
+
     /// Seals everything: after construction and after a legitimate configuration change.
     pub(crate) fn seal_all(&mut self) {
         self.seals.config = self.config_crc();
@@ -258,12 +267,16 @@ where
         self.seals.core = self.core_crc();
     }
 
-    /// Re-seals channel `m`'s state and the core after a sample.
+    /// Re-seals channel `m`'s state after a change.
     pub(crate) fn seal_channel(&mut self, m: usize) {
         let crc = self.channel_crc(m);
         if let Some(slot) = self.seals.channels.get_mut(m) {
             *slot = crc;
         }
+    }
+
+    /// Re-seals the estimator's own state (previous solution, newest sample time) after a change.
+    pub(crate) fn seal_core(&mut self) {
         self.seals.core = self.core_crc();
     }
 
@@ -336,7 +349,7 @@ where
     /// code calls [`Estimator::estimate`], which passes [`NoUpset`].
     pub fn estimate_with_upset<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<Estimate<T>, EstimatorError> {
         upset.at(Point::Rest, self);
-        let protection: Protection = self.config.protection;
+        let protection = self.protection();
         if protection.checksums {
             self.verify()?;
         }
@@ -344,57 +357,68 @@ where
         // leave the sealed channel state untouched and step 4 can verify it.
         let health = self.config.health;
         for m in 0..self.count {
-            if let Some(Some(ch)) = self.channels.as_mut().get_mut(m) {
-                ch.expire_fault(t_s, &health);
-            }
-            if protection.checksums {
+            let expired = match self.channels.as_mut().get_mut(m) {
+                Some(Some(ch)) => ch.expire_fault(t_s, &health),
+                _ => false,
+            };
+            if expired && protection.checksums {
                 self.seal_channel(m);
             }
         }
-        let rng = protection.dual_execution.then(|| self.rng.clone());
-        let first = self.estimate_once(t_s, upset);
-        let result = match rng {
-            None => first,
-            Some(rng) => {
-                upset.at(Point::BetweenRuns, self);
-                self.rng = rng;
-                let second = self.estimate_once(t_s, upset);
-                match (first, second) {
-                    (Ok((a, pa)), Ok((b, _))) => {
-                        let (fa, fb) = (fingerprint(&a), fingerprint(&b));
-                        if fa != fb {
-                            return Err(EstimatorError::DualMismatch { first: fa, second: fb });
-                        }
-                        Ok((a, pa))
-                    }
-                    (Err(a), Err(b)) if a == b => Err(a),
-                    (Ok((a, _)), Err(_)) | (Err(_), Ok((a, _))) => {
-                        return Err(EstimatorError::DualMismatch {
-                            first: fingerprint(&a),
-                            second: 0,
-                        })
-                    }
-                    (Err(a), Err(_)) => Err(a),
-                }
-            }
+        let (estimate, previous) = if protection.dual_execution {
+            self.dual_run(t_s, upset)?
+        } else {
+            self.estimate_once(t_s, upset)?
         };
+        // After the run(s): an upset of the configuration during the solve shows here; with dual execution the
+        // state is checked too (without it, an upset of the state during the run is caught by the next check).
         if protection.checksums {
-            self.verify()?;
+            if protection.dual_execution {
+                self.verify()?;
+            } else {
+                self.verify_config()?;
+            }
         }
-        let (estimate, previous) = result?;
         if protection.self_check {
             self.self_check(&estimate)?;
         }
         self.previous = Some(previous);
         if protection.checksums {
-            self.seals.core = self.core_crc();
+            self.seal_core();
         }
         Ok(estimate)
+    }
+
+    /// Both runs of a dual execution, from the same state and RNG state, compared through the CRC of their
+    /// outputs. Not inlined, so that the second result's frame exists only when dual execution is on.
+    #[inline(never)]
+    fn dual_run<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
+        let rng = self.rng.clone();
+        let first = self.estimate_once(t_s, upset);
+        upset.at(Point::BetweenRuns, self);
+        self.rng = rng;
+        let second = self.estimate_once(t_s, upset);
+        match (first, second) {
+            (Ok((a, pa)), Ok((b, _))) => {
+                let (fa, fb) = (fingerprint(&a), fingerprint(&b));
+                if fa != fb {
+                    return Err(EstimatorError::DualMismatch { first: fa, second: fb });
+                }
+                Ok((a, pa))
+            }
+            (Err(a), Err(b)) if a == b => Err(a),
+            (Ok((a, _)), Err(_)) | (Err(_), Ok((a, _))) => Err(EstimatorError::DualMismatch {
+                first: fingerprint(&a),
+                second: 0,
+            }),
+            (Err(a), Err(_)) => Err(a),
+        }
     }
 
     /// Recomputes the estimate's residual from the verified configuration, a freshly built epoch and the aligned
     /// fluxes, and compares it with the solver's. The two are the same arithmetic on the same inputs, so any
     /// difference beyond rounding (64 ε relative, plus 64 ε W²/m⁴) means an upset hit the solve.
+    #[inline(never)]
     fn self_check(&mut self, e: &Estimate<T>) -> Result<(), EstimatorError> {
         // The aligned fluxes and σ again, from the (verified) channel state, for every channel (σ steers the
         // outlier test, so an excluded channel's values count too): an upset of the aligned buffers shows here.

@@ -466,21 +466,15 @@ impl fmt::Display for EstimatorError {
             EstimatorError::NonFiniteOutput => f.write_str("the solve produced a non-finite result"),
             EstimatorError::ConfigurationCorrupted { stored, computed } => write!(
                 f,
-                "configuration corrupted: CRC {computed:#010x}, sealed {stored:#010x}; rebuild from the golden copy"
+                "configuration corrupted: CRC {computed}, sealed {stored}; rebuild from the golden copy"
             ),
             EstimatorError::StateCorrupted {
                 channel,
                 stored,
                 computed,
             } => match channel {
-                Some(m) => write!(
-                    f,
-                    "channel {m} state corrupted: CRC {computed:#010x}, sealed {stored:#010x}"
-                ),
-                None => write!(
-                    f,
-                    "estimator state corrupted: CRC {computed:#010x}, sealed {stored:#010x}"
-                ),
+                Some(m) => write!(f, "channel {m} state corrupted: CRC {computed}, sealed {stored}"),
+                None => write!(f, "estimator state corrupted: CRC {computed}, sealed {stored}"),
             },
             EstimatorError::SelfCheckFailed { reported, recomputed } => {
                 write!(
@@ -489,7 +483,7 @@ impl fmt::Display for EstimatorError {
                 )
             }
             EstimatorError::DualMismatch { first, second } => {
-                write!(f, "dual execution mismatch: outputs {first:#010x} and {second:#010x}")
+                write!(f, "dual execution mismatch: outputs {first} and {second}")
             }
             EstimatorError::PolicyUnavailable { policy } => {
                 let name = match policy {
@@ -575,7 +569,9 @@ where
             newest_sample_t_s: f64::NEG_INFINITY,
             seals: integrity::Seals::default(),
         };
-        e.seal_all();
+        if e.protection().checksums {
+            e.seal_all();
+        }
         e
     }
 
@@ -587,7 +583,8 @@ where
         normal_body: Vector3<T>,
         beck: BeckConfig,
     ) -> Result<usize, EstimatorError> {
-        if self.config.protection.checksums {
+        let checksums = self.protection().checksums;
+        if checksums {
             self.verify()?;
         }
         let index = self.count;
@@ -600,7 +597,9 @@ where
             .ok_or(EstimatorError::TooManyChannels { max })?;
         *slot = Some(Channel::new(spec, normal_body, beck)?);
         self.count += 1;
-        self.seal_all();
+        if checksums {
+            self.seal_all();
+        }
         Ok(index)
     }
 
@@ -632,7 +631,9 @@ where
     /// Forgets the previous solution, so that the next estimate starts cold.
     pub fn forget_solution(&mut self) {
         self.previous = None;
-        self.seals.core = self.core_crc();
+        if self.protection().checksums {
+            self.seal_core();
+        }
     }
 
     /// Feeds one sample to channel `index`; returns the inverse solver's flags on it.
@@ -642,7 +643,7 @@ where
     pub fn push(&mut self, index: usize, sample: Sample<T>) -> Result<Flags, EstimatorError> {
         let count = self.count;
         let health = self.config.health;
-        let checksums = self.config.protection.checksums;
+        let checksums = self.protection().checksums;
         if index >= count {
             return Err(EstimatorError::NoSuchChannel { index, count });
         }
@@ -661,6 +662,7 @@ where
         }
         if checksums {
             self.seal_channel(index);
+            self.seal_core();
         }
         Ok(flags)
     }
@@ -741,7 +743,9 @@ where
     }
 
     /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG; returns the
-    /// estimate and the warm start it leaves for the next one.
+    /// estimate and the warm start it leaves for the next one. Not inlined: the protection around it keeps its own
+    /// frame small.
+    #[inline(never)]
     fn estimate_once<U: Upset>(
         &mut self,
         t_s: f64,

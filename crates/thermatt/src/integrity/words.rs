@@ -317,6 +317,7 @@ impl Visit for OrbitSource {
                 orbit.visit(v);
                 v.f64(time_since_node_at_zero_s);
             }
+            #[cfg(feature = "tle")]
             OrbitSource::Tle { orbit, epoch_at_zero } => {
                 v.tag(1);
                 orbit.visit(v);
