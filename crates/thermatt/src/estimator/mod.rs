@@ -38,9 +38,12 @@
 //! is bit-identical for the same input.
 
 mod channel;
+mod integrity;
 mod provider;
 
+pub use crate::integrity::Protection;
 pub use channel::{Channel, ChannelHealth, HISTORY};
+pub use integrity::{NoUpset, Point, Reals, Rows, Upset, WATCHDOG};
 pub use provider::{EpochProvider, OrbitSource, SunSource};
 
 #[cfg(feature = "smart-policy")]
@@ -211,12 +214,14 @@ pub struct EstimatorConfig<T> {
     /// lies closest to the previous solution instead of the lowest J (tracking continuity); the estimate's
     /// `ambiguous` flag stays set.
     pub prefer_continuity: bool,
+    /// Upset protection: checksums, result self-check, dual execution (see [`integrity`](self#upsets)).
+    pub protection: Protection,
 }
 
 impl<T: RealField + Copy> EstimatorConfig<T> {
     /// Defaults for a nominal sampling interval `dt_s` and inverse-solver `future_steps`: the default solver, 4
     /// warm and 200 cold restarts, warm starts up to 60 s old, [`HealthConfig::for_interval`], continuity
-    /// preference on.
+    /// preference on, [`Protection::STANDARD`].
     pub fn for_interval(dt_s: f64, future_steps: usize) -> Self {
         EstimatorConfig {
             solver: RestartConfig::default(),
@@ -225,6 +230,7 @@ impl<T: RealField + Copy> EstimatorConfig<T> {
             warm_max_gap_s: 60.0,
             health: HealthConfig::for_interval(dt_s, future_steps),
             prefer_continuity: true,
+            protection: Protection::STANDARD,
         }
     }
 }
@@ -378,6 +384,38 @@ pub enum EstimatorError {
     Attitude(AttitudeError),
     /// The solve produced a non-finite attitude or cost (never expected; guards the no-NaN contract).
     NonFiniteOutput,
+    /// The configuration's checksum does not match its seal: an upset changed the sensor table, orbit or solver
+    /// settings. Rebuild the estimator from the golden configuration.
+    ConfigurationCorrupted {
+        /// The CRC-32C sealed at set-up.
+        stored: u32,
+        /// The CRC-32C now.
+        computed: u32,
+    },
+    /// A channel's state (or, for `channel: None`, the previous solution) does not match its seal. Call
+    /// [`Estimator::recover_state`].
+    StateCorrupted {
+        /// The channel, or `None` for the estimator's own state.
+        channel: Option<usize>,
+        /// The CRC-32C sealed after the last change.
+        stored: u32,
+        /// The CRC-32C now.
+        computed: u32,
+    },
+    /// The residual recomputed from the verified inputs differs from the solver's ([`Protection::self_check`]).
+    SelfCheckFailed {
+        /// The solver's J (W²/m⁴).
+        reported: f64,
+        /// The recomputed J (W²/m⁴).
+        recomputed: f64,
+    },
+    /// The two runs of a dual execution disagree ([`Protection::dual_execution`]).
+    DualMismatch {
+        /// CRC-32C of the first run's outputs.
+        first: u32,
+        /// CRC-32C of the second run's outputs (0 if it failed).
+        second: u32,
+    },
     /// The solver policy is not built in: [`Policy::Smart`] needs the cargo feature `smart-policy` (on by
     /// default), which a small firmware may leave off to save the initializer's flash.
     PolicyUnavailable {
@@ -426,6 +464,27 @@ impl fmt::Display for EstimatorError {
             EstimatorError::Ihcp(e) => write!(f, "inverse heat conduction: {e}"),
             EstimatorError::Attitude(e) => write!(f, "attitude solver: {e}"),
             EstimatorError::NonFiniteOutput => f.write_str("the solve produced a non-finite result"),
+            EstimatorError::ConfigurationCorrupted { stored, computed } => write!(
+                f,
+                "configuration corrupted: CRC {computed}, sealed {stored}; rebuild from the golden copy"
+            ),
+            EstimatorError::StateCorrupted {
+                channel,
+                stored,
+                computed,
+            } => match channel {
+                Some(m) => write!(f, "channel {m} state corrupted: CRC {computed}, sealed {stored}"),
+                None => write!(f, "estimator state corrupted: CRC {computed}, sealed {stored}"),
+            },
+            EstimatorError::SelfCheckFailed { reported, recomputed } => {
+                write!(
+                    f,
+                    "self-check failed: solver J = {reported} W²/m⁴, recomputed {recomputed} W²/m⁴"
+                )
+            }
+            EstimatorError::DualMismatch { first, second } => {
+                write!(f, "dual execution mismatch: outputs {first} and {second}")
+            }
             EstimatorError::PolicyUnavailable { policy } => {
                 let name = match policy {
                     Policy::Faithful => "faithful",
@@ -473,6 +532,7 @@ pub struct Estimator<T, R, const Q: usize = NODES, C = [Option<Channel<T>>; MAX_
     rng: R,
     previous: Option<Previous<T>>,
     newest_sample_t_s: f64,
+    seals: integrity::Seals,
 }
 
 fn to_f64<T: RealField + Copy>(x: T) -> f64 {
@@ -499,7 +559,7 @@ where
         for slot in channels.as_mut() {
             *slot = None;
         }
-        Estimator {
+        let mut e = Estimator {
             channels,
             count: 0,
             provider,
@@ -507,7 +567,12 @@ where
             rng,
             previous: None,
             newest_sample_t_s: f64::NEG_INFINITY,
+            seals: integrity::Seals::default(),
+        };
+        if e.protection().checksums {
+            e.seal_all();
         }
+        e
     }
 
     /// Adds a channel: plate `spec` with body-frame normal `normal_body`, inverse solver configured by `beck`.
@@ -518,6 +583,10 @@ where
         normal_body: Vector3<T>,
         beck: BeckConfig,
     ) -> Result<usize, EstimatorError> {
+        let checksums = self.protection().checksums;
+        if checksums {
+            self.verify()?;
+        }
         let index = self.count;
         let max = self.capacity();
         let slot = self
@@ -528,6 +597,9 @@ where
             .ok_or(EstimatorError::TooManyChannels { max })?;
         *slot = Some(Channel::new(spec, normal_body, beck)?);
         self.count += 1;
+        if checksums {
+            self.seal_all();
+        }
         Ok(index)
     }
 
@@ -559,12 +631,25 @@ where
     /// Forgets the previous solution, so that the next estimate starts cold.
     pub fn forget_solution(&mut self) {
         self.previous = None;
+        if self.protection().checksums {
+            self.seal_core();
+        }
     }
 
     /// Feeds one sample to channel `index`; returns the inverse solver's flags on it.
+    ///
+    /// With [`Protection::checksums`] the channel's state seal is verified first
+    /// ([`EstimatorError::StateCorrupted`]) and renewed after.
     pub fn push(&mut self, index: usize, sample: Sample<T>) -> Result<Flags, EstimatorError> {
         let count = self.count;
         let health = self.config.health;
+        let checksums = self.protection().checksums;
+        if index >= count {
+            return Err(EstimatorError::NoSuchChannel { index, count });
+        }
+        if checksums {
+            self.verify_channel(index)?;
+        }
         let ch = self
             .channels
             .as_mut()
@@ -574,6 +659,10 @@ where
         let flags = ch.push(sample, &health);
         if !flags.contains(Flags::REJECTED) && sample.t_s > self.newest_sample_t_s {
             self.newest_sample_t_s = sample.t_s;
+        }
+        if checksums {
+            self.seal_channel(index);
+            self.seal_core();
         }
         Ok(flags)
     }
@@ -653,18 +742,20 @@ where
         any.is_finite().then_some(any)
     }
 
-    /// Estimates at [`Estimator::aligned_time`].
-    pub fn estimate_latest(&mut self) -> Result<Estimate<T>, EstimatorError> {
-        let t = self.aligned_time().ok_or(EstimatorError::NoEstimates)?;
-        self.estimate(t)
-    }
-
-    /// Estimates the attitude at `t_s`. See the module docs for alignment, exclusion and warm starts.
-    pub fn estimate(&mut self, t_s: f64) -> Result<Estimate<T>, EstimatorError> {
+    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG; returns the
+    /// estimate and the warm start it leaves for the next one. Not inlined: the protection around it keeps its own
+    /// frame small.
+    #[inline(never)]
+    fn estimate_once<U: Upset>(
+        &mut self,
+        t_s: f64,
+        upset: &mut U,
+    ) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
         if !t_s.is_finite() {
             return Err(EstimatorError::NonFiniteTime { t_s });
         }
-        let (ctx, in_shadow) = self.epoch(t_s)?;
+        let (mut ctx, in_shadow) = self.epoch(t_s)?;
+        upset.at(Point::Context, &mut ctx);
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
 
@@ -693,6 +784,8 @@ where
             }
         }
 
+        upset.at(Point::Aligned, &mut (Reals(&mut measured), Reals(&mut sigma)));
+
         let warm = self.previous.filter(|p| {
             let gap = t_s - p.t_s;
             gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || in_shadow)
@@ -705,6 +798,7 @@ where
             &exclusions,
             warm_start.as_ref().map_or(&[][..], |s| &s[..]),
             warm.is_none(),
+            upset,
         )?;
 
         // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
@@ -719,6 +813,7 @@ where
                 &sigma,
                 &mut exclusions,
                 warm_attitude,
+                upset,
             );
         }
 
@@ -737,12 +832,12 @@ where
                 *slot = r;
             }
         }
-        self.previous = Some(Previous {
+        let previous = Previous {
             t_s,
             attitude,
             yaw_determined: sol.determined[1],
-        });
-        Ok(Estimate {
+        };
+        let estimate = Estimate {
             t_s,
             data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
             attitude,
@@ -770,7 +865,8 @@ where
             continuity_choice: run.continuity,
             descents: run.descents,
             evaluations: run.evaluations,
-        })
+        };
+        Ok((estimate, previous))
     }
 
     /// The epoch at `t_s`: the flux context and whether the spacecraft is in shadow. Not inlined, so that the
@@ -788,7 +884,7 @@ where
     /// state is on the stack only when the test fires.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
-    fn outlier_round(
+    fn outlier_round<U: Upset>(
         &mut self,
         ctx: &EpochContext<T, Q>,
         run: &mut Run<T>,
@@ -797,6 +893,7 @@ where
         sigma: &[T; MAX_CHANNELS],
         exclusions: &mut [Option<Exclusion>; MAX_CHANNELS],
         warm_attitude: Option<Attitude<T>>,
+        upset: &mut U,
     ) {
         let health = self.config.health;
         let (worst, total) = self.worst_z(run, *used, measured, sigma);
@@ -810,7 +907,7 @@ where
             let mut fewer = *used;
             fewer.0 &= !(1u16 << m);
             // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
-            let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false) else {
+            let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false, upset) else {
                 continue;
             };
             run.descents += r2.descents;
@@ -882,7 +979,8 @@ where
         Some((out, n))
     }
 
-    fn solve_subset(
+    #[allow(clippy::too_many_arguments)]
+    fn solve_subset<U: Upset>(
         &mut self,
         ctx: &EpochContext<T, Q>,
         mask: ChannelMask,
@@ -890,6 +988,7 @@ where
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         starts: &[Attitude<T>],
         cold: bool,
+        upset: &mut U,
     ) -> Result<Run<T>, EstimatorError> {
         let Some((plates, n)) = self.plates(mask) else {
             return Err(EstimatorError::NotEnoughSensors {
@@ -919,7 +1018,8 @@ where
         let (Some(plates), Some(q)) = (plates.get(..n), q.get(..n)) else {
             return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };
-        let model = PlateModel::new(ctx, plates);
+        let plain = PlateModel::new(ctx, plates);
+        let model = integrity::Hooked::new(&plain, upset);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
         let solution = self.solve_problem(&problem, starts, cold)?;
         self.finish_run(&problem, solution, starts, n)
@@ -995,6 +1095,37 @@ where
     }
 }
 
+impl<T, R, const Q: usize, C> Estimator<T, R, Q, C>
+where
+    T: RealField + Copy,
+    R: RngCore + Clone,
+    C: AsRef<[Option<Channel<T>>]> + AsMut<[Option<Channel<T>>]>,
+{
+    /// Estimates at [`Estimator::aligned_time`].
+    pub fn estimate_latest(&mut self) -> Result<Estimate<T>, EstimatorError> {
+        let t = self.aligned_time().ok_or(EstimatorError::NoEstimates)?;
+        self.estimate(t)
+    }
+
+    /// Estimates the attitude at `t_s`. See the module docs for alignment, exclusion, warm starts and upset
+    /// protection.
+    pub fn estimate(&mut self, t_s: f64) -> Result<Estimate<T>, EstimatorError> {
+        self.estimate_with_upset(t_s, &mut NoUpset)
+    }
+}
+
+/// J (W²/m⁴) of `attitude` against `measured`, over `plates` (the same length) in the epoch `ctx`.
+fn residual_cost<T: RealField + Copy, const Q: usize>(
+    ctx: &EpochContext<T, Q>,
+    plates: &[Plate<T>],
+    measured: &[T],
+    attitude: &Attitude<T>,
+) -> Result<T, EstimatorError> {
+    let model = PlateModel::new(ctx, plates);
+    let problem = Problem::new(&model, measured).map_err(EstimatorError::Attitude)?;
+    Ok(problem.evaluate(attitude).map_err(EstimatorError::Attitude)?.cost)
+}
+
 /// One solve over a subset.
 struct Run<T> {
     solution: Solution<T>,
@@ -1026,3 +1157,5 @@ fn span<T: RealField + Copy>(plates: &[Plate<T>], n: usize) -> f64 {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_integrity;
