@@ -168,6 +168,18 @@ pub fn run_pass_with_progress(
             )
         }
     };
+    run_pass_on_temperatures(pass, &times, &temps, progress)
+}
+
+/// As [`run_pass_with_progress`], on temperatures already in memory: `times[k]` (s) and `temps_k[k]` (K, one
+/// reading per sensor in layout order). Tests inject sensor faults into simulated traces this way.
+pub fn run_pass_on_temperatures(
+    pass: &PassFile,
+    times: &[f64],
+    temps: &[Vec<f64>],
+    progress: &mut dyn FnMut(&'static str, usize, usize),
+) -> Result<RunOutput, CommandError> {
+    let names: Vec<String> = pass.layout()?.into_iter().map(|(n, _)| n).collect();
     let truth = Truth::new(pass)?;
     let spec = pass.spec()?;
     let es = &pass.estimator;
@@ -192,7 +204,7 @@ pub fn run_pass_with_progress(
     );
     let mut outcomes: Vec<(f64, Result<Estimate<f64>, EstimatorError>)> = Vec::new();
     let total = times.len();
-    for (k, (&t, row)) in times.iter().zip(&temps).enumerate() {
+    for (k, (&t, row)) in times.iter().zip(temps).enumerate() {
         progress("estimating", k, total);
         for (m, &y) in row.iter().enumerate() {
             est.push(m, Sample::new(t, y)).map_err(|e| err(e.to_string()))?;

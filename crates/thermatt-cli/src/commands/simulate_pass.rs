@@ -160,7 +160,12 @@ impl PassFile {
     /// Reads a pass file.
     pub fn load(path: &Path) -> Result<Self, CommandError> {
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("{}: {e}", path.display())))?;
-        let p: PassFile = toml::from_str(&text).map_err(|e| err(format!("{}: {e}", path.display())))?;
+        Self::parse(&text).map_err(|e| err(format!("{}: {}", path.display(), e.0)))
+    }
+
+    /// Parses and checks pass-file text (what [`PassFile::load`] does after reading the file).
+    pub fn parse(text: &str) -> Result<Self, CommandError> {
+        let p: PassFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         if !(p.duration_s > 0.0 && p.duration_s.is_finite() && p.sample_interval_s > 0.0) {
             return Err(err("duration_s and sample_interval_s must be positive"));
         }

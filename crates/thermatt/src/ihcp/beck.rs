@@ -92,6 +92,13 @@ impl BeckConfig {
                 return Err(IhcpError::InvalidConfig { field, value });
             }
         }
+        // σ_T² + Δ²/12 must not overflow (σ_T ≳ 1e154 K would make σ_q infinite).
+        if !self.effective_sigma_k().is_finite() {
+            return Err(IhcpError::InvalidConfig {
+                field: "sigma_t_k",
+                value: self.sigma_t_k,
+            });
+        }
         let [lo, hi] = self.temp_range_k;
         if !(lo > 0.0 && hi > lo && hi.is_finite()) {
             return Err(IhcpError::InvalidConfig {
@@ -518,7 +525,14 @@ impl<T: RealField + Copy, const N: usize, const R: usize> SequentialBeck<T, N, R
             self.reset();
             return None;
         };
-        if !q.is_finite() {
+        let sigma = if sxx_f > T::zero() {
+            (self.kappa[0] * self.kappa[0] + self.kappa[1] * self.kappa[1]).sqrt()
+        } else {
+            self.kappa[0]
+        } * self.sigma_k;
+        // Every field of an estimate is finite: an overflow of q, of the model state or of σ_q (a huge σ_T over
+        // a tiny Δt, found by the `inverse` fuzz target) re-initialises instead.
+        if !(q.is_finite() && sigma.is_finite() && next.iter().all(|u| u.is_finite())) {
             self.reset();
             return None;
         }
@@ -546,11 +560,6 @@ impl<T: RealField + Copy, const N: usize, const R: usize> SequentialBeck<T, N, R
         if self.estimates <= 2 * r {
             flags |= Flags::WARMUP;
         }
-        let sigma = if sxx_f > T::zero() {
-            (self.kappa[0] * self.kappa[0] + self.kappa[1] * self.kappa[1]).sqrt()
-        } else {
-            self.kappa[0]
-        } * self.sigma_k;
         Some(FluxEstimate {
             t_start_s: t_start,
             t_end_s: t_end,

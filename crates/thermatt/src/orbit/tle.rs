@@ -50,6 +50,31 @@ fn trim_end(line: &[u8]) -> &[u8] {
     line.get(..end).unwrap_or(line)
 }
 
+/// Length of a TLE line.
+const TLE_LINE_LEN: usize = 69;
+
+/// Rejects a checksum column (69) that is not a digit, before `sgp4` sees the lines: `sgp4` 2.4 computes
+/// `content[68] - b'0'` in `u8`, which overflows (a panic with overflow checks on) for a character below `'0'`.
+/// The error is the one `sgp4` reports for a wrong digit. Lines of the wrong length are left to `sgp4`.
+/// (Found by the `ffi` fuzz target; regression test `fuzz_ffi_tle_checksum_below_zero_digit` in
+/// `tests/fuzz_regressions.rs`.)
+fn check_checksum_characters(line1: &[u8], line2: &[u8]) -> Result<(), OrbitError> {
+    if line1.len() != TLE_LINE_LEN || line2.len() != TLE_LINE_LEN {
+        return Ok(());
+    }
+    for (line, content) in [(TleLine::Line1, line1), (TleLine::Line2, line2)] {
+        if !content.get(TLE_LINE_LEN - 1).is_some_and(u8::is_ascii_digit) {
+            return Err(OrbitError::TleParse {
+                kind: TleErrorKind::BadChecksum,
+                line,
+                start: TLE_LINE_LEN - 1,
+                end: TLE_LINE_LEN,
+            });
+        }
+    }
+    Ok(())
+}
+
 impl TleOrbit {
     /// Parses a TLE (the two 69-character lines; trailing whitespace is ignored) for an Earth orbit.
     pub fn from_lines(line1: &[u8], line2: &[u8]) -> Result<Self, OrbitError> {
@@ -62,7 +87,9 @@ impl TleOrbit {
         if planet != Planet::Earth {
             return Err(OrbitError::TleRequiresEarth { planet });
         }
-        let elements = sgp4::Elements::from_tle(trim_end(line1), trim_end(line2)).map_err(|e| parse_error(&e))?;
+        let (line1, line2) = (trim_end(line1), trim_end(line2));
+        check_checksum_characters(line1, line2)?;
+        let elements = sgp4::Elements::from_tle(line1, line2).map_err(|e| parse_error(&e))?;
         let constants = sgp4::Constants::from_elements_afspc_compatibility_mode(&elements).map_err(|e| {
             OrbitError::TleElements {
                 error: elements_error(&e),
