@@ -338,9 +338,10 @@ fuzz_target!(|ops: Vec<Op>| {
                     if check_status(s) {
                         pl = out;
                         let n = u32::from(*count % 33);
-                        // Descents: the larger of the cold count (≥ 1) and warm + 1, once plus once per channel
-                        // for the outlier test.
-                        pipeline_descents = cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) * (n + 1);
+                        // Descents: the first solve's (cold restarts ≥ 1, or warm start + warm restarts), plus
+                        // the outlier test's re-solve per channel from two starts and the warm restarts.
+                        pipeline_descents =
+                            cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) + n * (2 + cfg.warm_restarts);
                     } else {
                         assert!(out.is_null(), "output written on failure");
                     }

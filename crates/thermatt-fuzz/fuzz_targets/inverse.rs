@@ -6,8 +6,8 @@
 //! Invariants: no panic; every flux estimate the IHCP returns is finite (flux, σ_q ≥ 0, times with
 //! start ≤ end, model temperature); every field of an `Ok` attitude estimate is finite (angles, DCM,
 //! quaternion, cost, residuals, measured fluxes, σ_q, data age, candidates), its counts are bounded (used ≤
-//! channels, candidates ≤ 8, descents ≤ the configured restarts once plus once per channel for the outlier
-//! test), and an excluded channel is never used.
+//! channels, candidates ≤ 8, descents ≤ the first solve's restarts plus, for the outlier test, one re-solve
+//! per channel from two starts and the warm restarts), and an excluded channel is never used.
 //!
 //! Harness bounds (time per input): ≤ 400 samples, ≤ 6 estimates, cold restarts ≤ 4, warm ≤ 2.
 #![no_main]
@@ -193,7 +193,10 @@ fn whole<T: RealField + Copy>(input: &Input, beck: BeckConfig, dt: f64) {
     cfg.cold_restarts = usize::from(input.cold % 5);
     cfg.warm_restarts = usize::from(input.warm % 3);
     let channels = 6usize;
-    let max_descents = cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) * (channels + 1);
+    // The first solve: the cold restarts (≥ 1), or the warm start and the warm restarts; the outlier test then
+    // re-solves once per channel left out, from two starts plus the warm restarts.
+    let max_descents =
+        cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) + channels * (2 + cfg.warm_restarts);
     let mut est = Estimator::new(provider, cfg, Xoshiro256PlusPlus::seed_from_u64(input.seed));
     let s = spec(input);
     for p in cubesat6::<T>() {

@@ -372,9 +372,19 @@ enum Forward {
 
 /// Simulates the pass; `progress(done, total)` is called every sample.
 pub fn simulate(pass: &PassFile, progress: &mut dyn FnMut(usize, usize)) -> Result<Vec<SimRow>, CommandError> {
+    simulate_with_plates(pass, &pass.plates()?, progress)
+}
+
+/// As [`simulate`], with the flux-model plates given instead of the pass's (one per layout sensor), e.g. a
+/// plate whose coating has degraded (another A_S than the one the estimator assumes). The thermal model stays
+/// the preset's.
+pub fn simulate_with_plates(
+    pass: &PassFile,
+    plates: &[Plate<f64>],
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<SimRow>, CommandError> {
     let truth = Truth::new(pass)?;
     let spec = pass.spec()?;
-    let plates = pass.plates()?;
     let t0_k = pass.sensors.initial_c + ZERO_CELSIUS_K;
     let mut forward: Vec<Forward> = plates
         .iter()
@@ -398,13 +408,13 @@ pub fn simulate(pass: &PassFile, progress: &mut dyn FnMut(usize, usize)) -> Resu
             v
         }
     };
-    let (mut q_prev, mut shadow) = truth.fluxes(&plates, 0.0)?;
+    let (mut q_prev, mut shadow) = truth.fluxes(plates, 0.0)?;
     let mut rows = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let t = k as f64 * dt;
         if k > 0 {
             for j in 1..=sub {
-                let (q, s) = truth.fluxes(&plates, t - dt + j as f64 * h)?;
+                let (q, s) = truth.fluxes(plates, t - dt + j as f64 * h)?;
                 for (m, f) in forward.iter_mut().enumerate() {
                     match f {
                         Forward::Lumped(p) => p.advance(h, q_prev[m], q[m]),
