@@ -110,7 +110,12 @@ fn base_pass() -> PassFile {
 /// The layout's sensor with the largest mean absorbed flux after the onset.
 fn most_loaded_sensor(rows: &[SimRow]) -> usize {
     let n = rows[0].fluxes_w_m2.len();
-    let mean = |m: usize| rows.iter().filter(|r| r.t_s >= ONSET_S).map(|r| r.fluxes_w_m2[m]).sum::<f64>();
+    let mean = |m: usize| {
+        rows.iter()
+            .filter(|r| r.t_s >= ONSET_S)
+            .map(|r| r.fluxes_w_m2[m])
+            .sum::<f64>()
+    };
     (0..n).max_by(|&a, &b| mean(a).total_cmp(&mean(b))).unwrap()
 }
 
@@ -292,7 +297,11 @@ fn sensor_faults_detection_and_effect() {
     assert!(base.epochs >= 100);
     assert_eq!(base.failed, 0);
     assert!(base.sunlit_p95_deg <= 3.0, "baseline p95 {}", base.sunlit_p95_deg);
-    assert!(base.excluded_fraction < 0.05, "baseline excludes the sensor {}", base.excluded_fraction);
+    assert!(
+        base.excluded_fraction < 0.05,
+        "baseline excludes the sensor {}",
+        base.excluded_fraction
+    );
     for (m, _) in &results[..results.len()] {
         if !m.label.starts_with("the same") {
             // One faulty sensor of six never costs an estimate: five still span three dimensions.
@@ -317,33 +326,58 @@ fn sensor_faults_detection_and_effect() {
             "{label}: first exclusion {:?}",
             m.first_exclusion_s
         );
-        assert!(m.excluded_fraction >= 0.95, "{label}: excluded in {}", m.excluded_fraction);
+        assert!(
+            m.excluded_fraction >= 0.95,
+            "{label}: excluded in {}",
+            m.excluded_fraction
+        );
         assert!(m.reasons.contains(reason), "{label}: {:?}", m.reasons);
         assert!(m.sunlit_p95_deg <= 3.0, "{label}: p95 {}", m.sunlit_p95_deg);
     }
     // A short reads the harness: an impossible step first, then (after the inverse solver re-initialises on the
     // new level) a flux the other five contradict, caught by the outlier test.
     let short = by("short");
-    assert!(short.excluded_fraction >= 0.9, "short excluded in {}", short.excluded_fraction);
+    assert!(
+        short.excluded_fraction >= 0.9,
+        "short excluded in {}",
+        short.excluded_fraction
+    );
     assert!(short.reasons.contains("impossible-step"), "{:?}", short.reasons);
     assert!(short.sunlit_p95_deg <= 3.0, "short p95 {}", short.sunlit_p95_deg);
     // Large spikes are each rejected (and hold the channel out for the recovery samples); small ones pass the
     // step test and only add noise. Both keep the requirement.
     let big = by("spikes ±30");
-    assert!(big.reasons.contains("impossible-step") && big.excluded_fraction > 0.1, "{big:?}");
+    assert!(
+        big.reasons.contains("impossible-step") && big.excluded_fraction > 0.1,
+        "{big:?}"
+    );
     assert!(big.sunlit_p95_deg <= 3.0, "spikes p95 {}", big.sunlit_p95_deg);
     assert!(by("spikes ±1 ").sunlit_p95_deg <= 3.0);
 
     // Undetected faults: their effect grows with their size (the numbers are in docs/RELIABILITY.md). The
     // largest of each clearly exceeds the baseline: more than twice its p95.
     for family in ["drift", "coating"] {
-        let ms: Vec<&Metrics> = results.iter().map(|(m, _)| m).filter(|m| m.label.starts_with(family)).collect();
+        let ms: Vec<&Metrics> = results
+            .iter()
+            .map(|(m, _)| m)
+            .filter(|m| m.label.starts_with(family))
+            .collect();
         assert!(ms.len() >= 3);
         for w in ms.windows(2) {
-            assert!(w[1].sunlit_p50_deg > w[0].sunlit_p50_deg, "{family}: {} then {}", w[0].label, w[1].label);
+            assert!(
+                w[1].sunlit_p50_deg > w[0].sunlit_p50_deg,
+                "{family}: {} then {}",
+                w[0].label,
+                w[1].label
+            );
         }
         let worst = ms[ms.len() - 1];
-        assert!(worst.sunlit_p95_deg > 2.0 * base.sunlit_p95_deg, "{}: p95 {}", worst.label, worst.sunlit_p95_deg);
+        assert!(
+            worst.sunlit_p95_deg > 2.0 * base.sunlit_p95_deg,
+            "{}: p95 {}",
+            worst.label,
+            worst.sunlit_p95_deg
+        );
     }
     // A failed cold junction shifts the reading by ≈ 20 K at once: the step is rejected, the inverse solver
     // re-initialises after 8 rejections, and the biased channel is used again (documented limitation: the bias

@@ -26,16 +26,38 @@ use thermatt_fuzz::{check_solution, f64_of, finite, Num};
 #[derive(Debug, Arbitrary)]
 enum Geometry {
     /// Sun direction in the orbital frame, orbit radius and an arbitrary environment.
-    Orbital { sun: [Num; 3], radius_m: Num, rbar_m: Num, albedo: Num, solar: Num, ir: u8, c: [Num; 2] },
+    Orbital {
+        sun: [Num; 3],
+        radius_m: Num,
+        rbar_m: Num,
+        albedo: Num,
+        solar: Num,
+        ir: u8,
+        c: [Num; 2],
+    },
     /// Keplerian elements, argument of latitude and days since the vernal equinox, on a Table 4.2 planet.
-    Kepler { planet: u8, hp: Num, ha: Num, raan: Num, inc: Num, argp: Num, u: Num, days: Num },
+    Kepler {
+        planet: u8,
+        hp: Num,
+        ha: Num,
+        raan: Num,
+        inc: Num,
+        argp: Num,
+        u: Num,
+        days: Num,
+    },
 }
 
 #[derive(Debug, Arbitrary)]
 enum Measured {
     Arbitrary(Vec<Num>),
     /// The model at `truth`, each flux scaled by (1 + scale) and offset; some replaced by `override`.
-    Model { truth: [Num; 3], scale: Vec<Num>, offset: Vec<Num>, replace: Option<(u8, Num)> },
+    Model {
+        truth: [Num; 3],
+        scale: Vec<Num>,
+        offset: Vec<Num>,
+        replace: Option<(u8, Num)>,
+    },
 }
 
 #[derive(Debug, Arbitrary)]
@@ -57,9 +79,21 @@ struct Input {
 }
 
 fn environment(g: &Geometry, quadrature: bool) -> Option<(FluxEnvironment, Vector3<f64>, f64)> {
-    let model = if quadrature { AlbedoModel::Quadrature } else { AlbedoModel::Dissertation };
+    let model = if quadrature {
+        AlbedoModel::Quadrature
+    } else {
+        AlbedoModel::Dissertation
+    };
     match g {
-        Geometry::Orbital { sun, radius_m, rbar_m, albedo, solar, ir, c } => {
+        Geometry::Orbital {
+            sun,
+            radius_m,
+            rbar_m,
+            albedo,
+            solar,
+            ir,
+            c,
+        } => {
             let planet = Planet::Earth.constants();
             let mut env = FluxEnvironment::for_planet(&planet, solar.get(0.0, 15_000.0)).with_albedo_model(model);
             env.reflecting_radius_m = rbar_m.get(1e5, 1e7);
@@ -67,12 +101,24 @@ fn environment(g: &Geometry, quadrature: bool) -> Option<(FluxEnvironment, Vecto
             env.ir = match ir % 3 {
                 0 => PlanetIr::Uniform,
                 1 => PlanetIr::Insolation,
-                _ => PlanetIr::Mixed { night_w_m2: c[0].get(-10.0, 100.0), day_w_m2: c[1].get(-10.0, 500.0) },
+                _ => PlanetIr::Mixed {
+                    night_w_m2: c[0].get(-10.0, 100.0),
+                    day_w_m2: c[1].get(-10.0, 500.0),
+                },
             };
             let s = Vector3::new(sun[0].get(-1.0, 1.0), sun[1].get(-1.0, 1.0), sun[2].get(-1.0, 1.0));
             Some((env, s, radius_m.get(1e5, 1e9)))
         }
-        Geometry::Kepler { planet, hp, ha, raan, inc, argp, u, days } => {
+        Geometry::Kepler {
+            planet,
+            hp,
+            ha,
+            raan,
+            inc,
+            argp,
+            u,
+            days,
+        } => {
             let planet = Planet::ALL[usize::from(*planet) % Planet::ALL.len()];
             let constants = planet.constants();
             let el = OrbitElements::from_km_deg(
@@ -82,12 +128,23 @@ fn environment(g: &Geometry, quadrature: bool) -> Option<(FluxEnvironment, Vecto
                 inc.get(-10.0, 190.0),
                 argp.get(-360.0, 360.0),
             );
-            let orbit = KeplerOrbit::new(el, &constants).ok()?.state_at_arg_latitude(u.get(-7.0, 7.0)).ok()?;
-            let sun = SunModel::Equinox { days_since_vernal_equinox: days.get(-1000.0, 1000.0) }
-                .geometry(planet)
+            let orbit = KeplerOrbit::new(el, &constants)
+                .ok()?
+                .state_at_arg_latitude(u.get(-7.0, 7.0))
                 .ok()?;
-            let g = EpochGeometry::new(planet, &orbit, &sun, SOLAR_CONSTANT_DISSERTATION_W_M2, FluxDistance::Mean)
-                .ok()?;
+            let sun = SunModel::Equinox {
+                days_since_vernal_equinox: days.get(-1000.0, 1000.0),
+            }
+            .geometry(planet)
+            .ok()?;
+            let g = EpochGeometry::new(
+                planet,
+                &orbit,
+                &sun,
+                SOLAR_CONSTANT_DISSERTATION_W_M2,
+                FluxDistance::Mean,
+            )
+            .ok()?;
             for v in [g.radius_m, g.gamma_s_rad, g.theta0_rad, g.solar_flux_w_m2] {
                 finite(v, "epoch geometry");
             }
@@ -129,7 +186,12 @@ fn run<T: RealField + Copy>(input: &Input) {
     }
     let measured: Vec<T> = match &input.measured {
         Measured::Arbitrary(v) => v.iter().take(16).map(|x| convert(x.get(-10.0, 3000.0))).collect(),
-        Measured::Model { truth, scale, offset, replace } => {
+        Measured::Model {
+            truth,
+            scale,
+            offset,
+            replace,
+        } => {
             let Ok(a) = Attitude::<T>::new(
                 convert(truth[0].get(-4.0, 4.0)),
                 convert(truth[1].get(-4.0, 4.0)),
@@ -163,8 +225,10 @@ fn run<T: RealField + Copy>(input: &Input) {
     let Ok(problem) = Problem::new(&model, &measured) else {
         return;
     };
-    let mut cfg = RestartConfig::<T>::default();
-    cfg.restarts = usize::from(input.restarts % 9);
+    let mut cfg = RestartConfig::<T> {
+        restarts: usize::from(input.restarts % 9),
+        ..RestartConfig::default()
+    };
     cfg.descent.max_iterations = usize::from(input.max_iterations % 120);
     cfg.descent.faithful_steps = input.faithful_steps;
     if !input.prune {
@@ -179,8 +243,12 @@ fn run<T: RealField + Copy>(input: &Input) {
         .iter()
         .take(3)
         .filter_map(|s| {
-            Attitude::new(convert(s[0].get(-4.0, 4.0)), convert(s[1].get(-4.0, 4.0)), convert(s[2].get(-4.0, 4.0)))
-                .ok()
+            Attitude::new(
+                convert(s[0].get(-4.0, 4.0)),
+                convert(s[1].get(-4.0, 4.0)),
+                convert(s[2].get(-4.0, 4.0)),
+            )
+            .ok()
         })
         .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(input.seed);

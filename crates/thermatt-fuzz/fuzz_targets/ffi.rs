@@ -65,18 +65,43 @@ impl Text {
 enum Op {
     StatusStr(u32),
     ContextSize,
-    Init { short_by: u16, misalign: u8, null_out: bool },
-    Kepler { v: [Num; 5], null: bool },
-    Tle { l1: Text, l2: Text },
+    Init {
+        short_by: u16,
+        misalign: u8,
+        null_out: bool,
+    },
+    Kepler {
+        v: [Num; 5],
+        null: bool,
+    },
+    Tle {
+        l1: Text,
+        l2: Text,
+    },
     ArgLatitude(Num),
     TimeSinceNode(Num),
     SunEquinox(Num),
     Utc(Text),
     Preset(u32),
-    Sensors { s: Vec<([Num; 3], Num, Num)>, count: u8, null: bool },
-    PushFluxes { v: Vec<Num>, count: u8, null: bool },
-    Solve { restarts: u8, seed: u64, albedo: u32, null_options: bool },
-    GetResult { null_out: bool },
+    Sensors {
+        s: Vec<([Num; 3], Num, Num)>,
+        count: u8,
+        null: bool,
+    },
+    PushFluxes {
+        v: Vec<Num>,
+        count: u8,
+        null: bool,
+    },
+    Solve {
+        restarts: u8,
+        seed: u64,
+        albedo: u32,
+        null_options: bool,
+    },
+    GetResult {
+        null_out: bool,
+    },
     PipelineInit {
         channels: Vec<(u32, [Num; 3])>,
         count: u8,
@@ -90,11 +115,27 @@ enum Op {
         misalign: u8,
         default_config: bool,
     },
-    PushTemperatures { t: Num, temps: Vec<Num>, count: u8, null: bool },
+    PushTemperatures {
+        t: Num,
+        temps: Vec<Num>,
+        count: u8,
+        null: bool,
+    },
     /// `n` samples at `t0 + k·dt` of a smooth temperature, one channel possibly faulty from sample `fault_from`.
-    Ramp { n: u8, t0: Num, dt: Num, base_c: Num, slope: Num, fault_channel: u8, fault_from: u8, fault: Num },
+    Ramp {
+        n: u8,
+        t0: Num,
+        dt: Num,
+        base_c: Num,
+        slope: Num,
+        fault_channel: u8,
+        fault_from: u8,
+        fault: Num,
+    },
     Estimate(Num),
-    PipelineGetResult { null_out: bool },
+    PipelineGetResult {
+        null_out: bool,
+    },
     NullContextCalls,
 }
 
@@ -108,7 +149,9 @@ struct Storage {
 
 impl Storage {
     fn new(bytes: usize) -> Self {
-        Storage { blocks: vec![Block([0; 16]); bytes / 16 + 2] }
+        Storage {
+            blocks: vec![Block([0; 16]); bytes / 16 + 2],
+        }
     }
     /// A pointer `misalign` bytes past a 16-byte boundary, valid for `len()` bytes from there.
     fn ptr(&mut self, misalign: usize) -> *mut c_void {
@@ -150,8 +193,16 @@ fn check_result(r: &thermatt_result, max_descents: u32, flux_solve: bool) {
         finite(v, what);
     }
     assert!((-90.0..=90.0).contains(&r.pitch_deg), "pitch {}", r.pitch_deg);
-    assert!(r.yaw_deg > -180.0 - 1e-9 && r.yaw_deg <= 180.0 + 1e-9, "yaw {}", r.yaw_deg);
-    assert!(r.roll_deg > -180.0 - 1e-9 && r.roll_deg <= 180.0 + 1e-9, "roll {}", r.roll_deg);
+    assert!(
+        r.yaw_deg > -180.0 - 1e-9 && r.yaw_deg <= 180.0 + 1e-9,
+        "yaw {}",
+        r.yaw_deg
+    );
+    assert!(
+        r.roll_deg > -180.0 - 1e-9 && r.roll_deg <= 180.0 + 1e-9,
+        "roll {}",
+        r.roll_deg
+    );
     assert!(r.cost_w2_m4 >= 0.0);
     for q in r.quaternion_wxyz {
         finite(q, "quaternion");
@@ -192,7 +243,9 @@ fuzz_target!(|ops: Vec<Op>| {
     let mut null_options_used = false;
     let mut ctx: *mut thermatt_context = core::ptr::null_mut();
     // SAFETY: the storage is live, aligned and large enough; `ctx` is writable.
-    assert!(check_status(unsafe { thermatt_context_init(ctx_storage.ptr(0), ctx_storage.len(), &mut ctx) }));
+    assert!(check_status(unsafe {
+        thermatt_context_init(ctx_storage.ptr(0), ctx_storage.len(), &mut ctx)
+    }));
     for op in ops.iter().take(64) {
         // SAFETY: every pointer handed over is NULL, a live handle from an init call, or points at a live buffer
         // of at least the size passed; strings are NUL-terminated CStrings.
@@ -202,11 +255,19 @@ fuzz_target!(|ops: Vec<Op>| {
                     assert!(!thermatt_status_str(*code).is_null());
                 }
                 Op::ContextSize => assert_eq!(thermatt_context_size(), THERMATT_CONTEXT_SIZE),
-                Op::Init { short_by, misalign, null_out } => {
+                Op::Init {
+                    short_by,
+                    misalign,
+                    null_out,
+                } => {
                     let m = usize::from(*misalign % 4) * 4; // 0, 4, 8, 12
                     let size = THERMATT_CONTEXT_SIZE.saturating_sub(usize::from(*short_by % 64));
                     let mut out = core::ptr::null_mut();
-                    let outp = if *null_out { core::ptr::null_mut() } else { &mut out as *mut _ };
+                    let outp = if *null_out {
+                        core::ptr::null_mut()
+                    } else {
+                        &mut out as *mut _
+                    };
                     let s = thermatt_context_init(ctx_storage.ptr(m), size, outp);
                     if check_status(s) {
                         assert!(m == 0 && size >= THERMATT_CONTEXT_SIZE && !*null_out);
@@ -244,14 +305,21 @@ fuzz_target!(|ops: Vec<Op>| {
                 }
                 Op::Utc(t) => {
                     let s = t.build(UTC);
-                    check_status(thermatt_set_utc(ctx, s.as_ref().map_or(core::ptr::null(), |s| s.as_ptr())));
+                    check_status(thermatt_set_utc(
+                        ctx,
+                        s.as_ref().map_or(core::ptr::null(), |s| s.as_ptr()),
+                    ));
                 }
                 Op::Preset(p) => {
                     check_status(thermatt_set_sensors_preset(ctx, *p % 4));
                 }
                 Op::Sensors { s, count, null } => {
                     // A 32-entry buffer, so that counts past THERMATT_MAX_SENSORS are still valid reads.
-                    let mut buf = [thermatt_sensor { normal_body: [1.0, 0.0, 0.0], absorptivity: 0.9, emissivity: 0.9 }; 32];
+                    let mut buf = [thermatt_sensor {
+                        normal_body: [1.0, 0.0, 0.0],
+                        absorptivity: 0.9,
+                        emissivity: 0.9,
+                    }; 32];
                     for (slot, (n, a, e)) in buf.iter_mut().zip(s) {
                         *slot = thermatt_sensor {
                             normal_body: [n[0].get(-1.0, 1.0), n[1].get(-1.0, 1.0), n[2].get(-1.0, 1.0)],
@@ -270,7 +338,12 @@ fuzz_target!(|ops: Vec<Op>| {
                     let p = if *null { core::ptr::null() } else { buf.as_ptr() };
                     check_status(thermatt_push_fluxes(ctx, p, usize::from(*count % 33)));
                 }
-                Op::Solve { restarts, seed, albedo, null_options } => {
+                Op::Solve {
+                    restarts,
+                    seed,
+                    albedo,
+                    null_options,
+                } => {
                     let mut o = thermatt_solve_options_default();
                     assert_eq!(o.restarts, 1000);
                     o.restarts = u32::from(*restarts % 9);
@@ -285,7 +358,11 @@ fuzz_target!(|ops: Vec<Op>| {
                 }
                 Op::GetResult { null_out } => {
                     let mut out = sentinel();
-                    let p = if *null_out { core::ptr::null_mut() } else { &mut out as *mut _ };
+                    let p = if *null_out {
+                        core::ptr::null_mut()
+                    } else {
+                        &mut out as *mut _
+                    };
                     if check_status(thermatt_get_result(ctx, p)) {
                         check_result(&out, solve_restarts, true);
                         assert!(out.exclusions.iter().all(|&e| e == 0));
@@ -306,7 +383,10 @@ fuzz_target!(|ops: Vec<Op>| {
                     misalign,
                     default_config,
                 } => {
-                    let mut buf = [thermatt_channel { plate: 0, normal_body: [1.0, 0.0, 0.0] }; 32];
+                    let mut buf = [thermatt_channel {
+                        plate: 0,
+                        normal_body: [1.0, 0.0, 0.0],
+                    }; 32];
                     for (slot, (plate, n)) in buf.iter_mut().zip(channels) {
                         *slot = thermatt_channel {
                             plate: *plate % 3,
@@ -352,9 +432,23 @@ fuzz_target!(|ops: Vec<Op>| {
                         *slot = x.get(-200.0, 200.0);
                     }
                     let p = if *null { core::ptr::null() } else { buf.as_ptr() };
-                    check_status(thermatt_push_temperatures(pl, t.get(-10.0, 1e4), p, usize::from(*count % 33)));
+                    check_status(thermatt_push_temperatures(
+                        pl,
+                        t.get(-10.0, 1e4),
+                        p,
+                        usize::from(*count % 33),
+                    ));
                 }
-                Op::Ramp { n, t0, dt, base_c, slope, fault_channel, fault_from, fault } => {
+                Op::Ramp {
+                    n,
+                    t0,
+                    dt,
+                    base_c,
+                    slope,
+                    fault_channel,
+                    fault_from,
+                    fault,
+                } => {
                     let dt = dt.get(0.1, 5.0);
                     let (base, slope) = (base_c.get(-50.0, 80.0), slope.get(-0.5, 0.5));
                     let t0 = t0.get(-100.0, 1e4);
@@ -380,7 +474,11 @@ fuzz_target!(|ops: Vec<Op>| {
                 }
                 Op::PipelineGetResult { null_out } => {
                     let mut out = sentinel();
-                    let p = if *null_out { core::ptr::null_mut() } else { &mut out as *mut _ };
+                    let p = if *null_out {
+                        core::ptr::null_mut()
+                    } else {
+                        &mut out as *mut _
+                    };
                     if check_status(thermatt_pipeline_get_result(pl, p)) {
                         check_result(&out, pipeline_descents, false);
                     } else {
@@ -391,7 +489,10 @@ fuzz_target!(|ops: Vec<Op>| {
                     let n = core::ptr::null_mut();
                     assert_eq!(thermatt_set_arg_latitude(n, 0.0), thermatt_status::NullPointer);
                     assert_eq!(thermatt_solve(n, core::ptr::null()), thermatt_status::NullPointer);
-                    assert_eq!(thermatt_estimate(core::ptr::null_mut(), 0.0), thermatt_status::NullPointer);
+                    assert_eq!(
+                        thermatt_estimate(core::ptr::null_mut(), 0.0),
+                        thermatt_status::NullPointer
+                    );
                     let mut out = core::ptr::null_mut();
                     assert_eq!(
                         thermatt_context_init(core::ptr::null_mut(), THERMATT_CONTEXT_SIZE, &mut out),

@@ -183,8 +183,13 @@ fn whole<T: RealField + Copy>(input: &Input, beck: BeckConfig, dt: f64) {
     };
     let provider = EpochProvider {
         planet: Planet::Earth,
-        orbit: OrbitSource::Kepler { orbit, time_since_node_at_zero_s: 0.0 },
-        sun: SunSource::Equinox { days_since_vernal_equinox_at_zero: 0.0 },
+        orbit: OrbitSource::Kepler {
+            orbit,
+            time_since_node_at_zero_s: 0.0,
+        },
+        sun: SunSource::Equinox {
+            days_since_vernal_equinox_at_zero: 0.0,
+        },
         solar_constant_w_m2: SOLAR_CONSTANT_DISSERTATION_W_M2,
         flux_distance: FluxDistance::Mean,
         albedo_model: AlbedoModel::Dissertation,
@@ -195,8 +200,7 @@ fn whole<T: RealField + Copy>(input: &Input, beck: BeckConfig, dt: f64) {
     let channels = 6usize;
     // The first solve: the cold restarts (≥ 1), or the warm start and the warm restarts; the outlier test then
     // re-solves once per channel left out, from two starts plus the warm restarts.
-    let max_descents =
-        cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) + channels * (2 + cfg.warm_restarts);
+    let max_descents = cfg.cold_restarts.max(1).max(cfg.warm_restarts + 1) + channels * (2 + cfg.warm_restarts);
     let mut est = Estimator::new(provider, cfg, Xoshiro256PlusPlus::seed_from_u64(input.seed));
     let s = spec(input);
     for p in cubesat6::<T>() {

@@ -26,9 +26,7 @@ fuzz_target!(|data: &[u8]| {
     // Round trip: rendering writes the shortest representation, so the values come back bit for bit (NaN as
     // NaN) unless a header cell or comment contains a separator or a newline.
     let rendered = t.render();
-    if t.header.iter().all(|h| !h.contains(',') && !h.is_empty())
-        && t.comments.iter().all(|c| !c.contains('\n'))
-    {
+    if t.header.iter().all(|h| !h.contains(',') && !h.is_empty()) && t.comments.iter().all(|c| !c.contains('\n')) {
         if let Ok(back) = Table::parse(&rendered) {
             assert_eq!(back.rows.len(), t.rows.len(), "round trip changed the row count");
             for (a, b) in back.rows.iter().zip(&t.rows) {

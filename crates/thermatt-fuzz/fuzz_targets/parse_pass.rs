@@ -41,7 +41,8 @@ fuzz_target!(|data: &[u8]| {
             finite(v, "true attitude");
         }
     }
-    if !(pass.duration_s / pass.sample_interval_s <= MAX_SIMULATED_SAMPLES) {
+    let samples = pass.duration_s / pass.sample_interval_s;
+    if samples.is_nan() || samples > MAX_SIMULATED_SAMPLES {
         return;
     }
     // Keep the estimator's share of the budget small as well.

@@ -39,7 +39,11 @@ pub fn check_solution<T: RealField + Copy>(s: &Solution<T>, cfg: &RestartConfig<
         finite(f64_of(v), what);
     }
     assert!(f64_of(s.cost) >= 0.0, "negative cost {}", f64_of(s.cost));
-    assert!(s.attitude.is_reduced(), "attitude not in the definition ranges: {:?}", s.attitude);
+    assert!(
+        s.attitude.is_reduced(),
+        "attitude not in the definition ranges: {:?}",
+        s.attitude
+    );
     assert!(
         s.best_descent.iterations <= max_it,
         "best descent ran {} iterations > {max_it}",

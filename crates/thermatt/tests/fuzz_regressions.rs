@@ -65,7 +65,11 @@ fn fuzz_inverse_huge_noise_sigma_gives_no_infinite_sigma_q() {
         // exercised the update path.
         let mut est64 = PlateEstimator::<f64>::new(&spec, cfg).unwrap();
         let made = (0..60)
-            .filter_map(|k| est64.push(Sample::new(f64::from(k), 293.15 + 0.01 * f64::from(k))).estimate)
+            .filter_map(|k| {
+                est64
+                    .push(Sample::new(f64::from(k), 293.15 + 0.01 * f64::from(k)))
+                    .estimate
+            })
             .inspect(|q| assert!(q.sigma_w_m2.is_finite()))
             .count();
         assert!(made > 0);
