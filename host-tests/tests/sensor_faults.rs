@@ -161,8 +161,9 @@ fn run(fault: Fault) -> (Metrics, usize) {
             Fault::Stuck => *y = *frozen.get_or_insert(*y),
             Fault::Drift(rate) => *y += rate * age,
             Fault::Spikes(h) => {
-                if k % SPIKE_EVERY == 0 {
-                    *y += if (k / SPIKE_EVERY) % 2 == 0 { h } else { -h };
+                let (n, rest) = (k / SPIKE_EVERY, k % SPIKE_EVERY);
+                if rest == 0 {
+                    *y += if n & 1 == 0 { h } else { -h };
                 }
             }
             Fault::ColdJunction => *y = with_failed_cold_junction(*y, FAILED_COLD_JUNCTION_C),
