@@ -212,3 +212,21 @@ fn bad_inputs_get_their_codes_and_write_nothing() {
         );
     }
 }
+
+/// Found by the `ffi` fuzz target (`docs/RELIABILITY.md`): a TLE checksum character below `'0'` panicked inside
+/// `sgp4` (u8 overflow) in builds with overflow checks, which aborts a C caller. It is a `BAD_TLE` status now.
+#[test]
+fn fuzz_ffi_tle_checksum_below_zero_digit_is_bad_tle() {
+    let mut storage = Storage([0; THERMATT_CONTEXT_SIZE]);
+    let ctx = new_ctx(&mut storage);
+    let l1 = c"1 00005U 58002B   00179.78495062  .00000023  00000-0  28098-4 0  4753";
+    let l2 = c"2 00005  34.2682 348.7242 1859667 331.7664  19.3264 10.82419157413667";
+    let bad1 = c"1 00005U 58002B   00179.78495062  .00000023  00000-0  28098-4 0  475!";
+    let bad2 = c"2 00005  34.2682 348.7242 1859667 331.7664  19.3264 10.8241915741366/";
+    // SAFETY: `ctx` is live; the strings are NUL-terminated.
+    unsafe {
+        assert_eq!(thermatt_set_orbit_tle(ctx, l1.as_ptr(), l2.as_ptr()), thermatt_status::Ok);
+        assert_eq!(thermatt_set_orbit_tle(ctx, bad1.as_ptr(), l2.as_ptr()), thermatt_status::BadTle);
+        assert_eq!(thermatt_set_orbit_tle(ctx, l1.as_ptr(), bad2.as_ptr()), thermatt_status::BadTle);
+    }
+}
