@@ -225,8 +225,17 @@ fn fuzz_ffi_tle_checksum_below_zero_digit_is_bad_tle() {
     let bad2 = c"2 00005  34.2682 348.7242 1859667 331.7664  19.3264 10.8241915741366/";
     // SAFETY: `ctx` is live; the strings are NUL-terminated.
     unsafe {
-        assert_eq!(thermatt_set_orbit_tle(ctx, l1.as_ptr(), l2.as_ptr()), thermatt_status::Ok);
-        assert_eq!(thermatt_set_orbit_tle(ctx, bad1.as_ptr(), l2.as_ptr()), thermatt_status::BadTle);
-        assert_eq!(thermatt_set_orbit_tle(ctx, l1.as_ptr(), bad2.as_ptr()), thermatt_status::BadTle);
+        assert_eq!(
+            thermatt_set_orbit_tle(ctx, l1.as_ptr(), l2.as_ptr()),
+            thermatt_status::Ok
+        );
+        assert_eq!(
+            thermatt_set_orbit_tle(ctx, bad1.as_ptr(), l2.as_ptr()),
+            thermatt_status::BadTle
+        );
+        assert_eq!(
+            thermatt_set_orbit_tle(ctx, l1.as_ptr(), bad2.as_ptr()),
+            thermatt_status::BadTle
+        );
     }
 }

@@ -110,6 +110,17 @@ pub fn wrap_pi<T: RealField + Copy>(x: T) -> T {
     if r > pi {
         r -= two_pi;
     }
+    if !(r <= pi && r > -pi) && x.is_finite() {
+        // |x| so large (≳ 1e16 in f64, ≳ 3e7 in f32) that the rounding of 2π·k exceeds 2π: the exact remainder
+        // `%` (fmod) instead. Only such x take this branch, so every other result is unchanged bit for bit.
+        // (Found by the `attitude` fuzz target: a dissertation-faithful vector step of ≈ 1e30 rad at gimbal lock.)
+        r = x % two_pi;
+        if r > pi {
+            r -= two_pi;
+        } else if r <= -pi {
+            r += two_pi;
+        }
+    }
     r
 }
 

@@ -76,3 +76,46 @@ fn fuzz_inverse_huge_noise_sigma_gives_no_infinite_sigma_q() {
         assert_eq!(estimates, 0, "an f32 estimate with σ_T beyond f32's range");
     }
 }
+
+/// `attitude` target: with `faithful_steps` (take every finite vector step, as the dissertation does) a descent
+/// at gimbal lock took a step of ≈ 1e30 rad in roll, and `Solution::attitude` came back with roll ≈ 2.25e15 rad,
+/// outside the definition range: `wrap_pi` computed x − 2π·⌊(x + π)/2π⌋, whose rounding exceeds 2π once
+/// |x| ≳ 1e16 (f64) or ≳ 3e7 (f32). Such angles now take the exact remainder.
+#[test]
+fn fuzz_attitude_huge_step_is_still_reduced() {
+    use thermatt::frames::{wrap_pi, Attitude};
+    let pi = core::f64::consts::PI;
+    for x in [
+        1e16,
+        -1e16,
+        2.251_799_813_685_241_8e15,
+        3.5e30,
+        -3.5e30,
+        1e300,
+        f64::MAX,
+        -f64::MAX,
+    ] {
+        let r = wrap_pi(x);
+        assert!(r <= pi && r > -pi, "wrap_pi({x}) = {r}");
+        for a in [
+            Attitude::new(0.3, -0.2, x),
+            Attitude::new(x, x, x),
+            Attitude::new(1e30, 0.0, x),
+        ] {
+            let a = a.unwrap().reduced();
+            assert!(a.is_reduced(), "{a:?}");
+        }
+    }
+    for x in [3.4e7f32, -1e10, 1e30, f32::MAX] {
+        let r = wrap_pi(x);
+        assert!(
+            r <= core::f32::consts::PI && r > -core::f32::consts::PI,
+            "wrap_pi({x}_f32) = {r}"
+        );
+        assert!(Attitude::new(0.1f32, x, x).unwrap().reduced().is_reduced());
+    }
+    // Angles that were already handled keep their exact values.
+    assert_eq!(wrap_pi(7.0), 7.0 - 2.0 * pi);
+    assert_eq!(wrap_pi(pi), pi);
+    assert_eq!(wrap_pi(-pi), pi);
+}
