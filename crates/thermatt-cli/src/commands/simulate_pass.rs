@@ -160,7 +160,12 @@ impl PassFile {
     /// Reads a pass file.
     pub fn load(path: &Path) -> Result<Self, CommandError> {
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("{}: {e}", path.display())))?;
-        let p: PassFile = toml::from_str(&text).map_err(|e| err(format!("{}: {e}", path.display())))?;
+        Self::parse(&text).map_err(|e| err(format!("{}: {}", path.display(), e.0)))
+    }
+
+    /// Parses and checks pass-file text (what [`PassFile::load`] does after reading the file).
+    pub fn parse(text: &str) -> Result<Self, CommandError> {
+        let p: PassFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         if !(p.duration_s > 0.0 && p.duration_s.is_finite() && p.sample_interval_s > 0.0) {
             return Err(err("duration_s and sample_interval_s must be positive"));
         }
@@ -367,9 +372,19 @@ enum Forward {
 
 /// Simulates the pass; `progress(done, total)` is called every sample.
 pub fn simulate(pass: &PassFile, progress: &mut dyn FnMut(usize, usize)) -> Result<Vec<SimRow>, CommandError> {
+    simulate_with_plates(pass, &pass.plates()?, progress)
+}
+
+/// As [`simulate`], with the flux-model plates given instead of the pass's (one per layout sensor), e.g. a
+/// plate whose coating has degraded (another A_S than the one the estimator assumes). The thermal model stays
+/// the preset's.
+pub fn simulate_with_plates(
+    pass: &PassFile,
+    plates: &[Plate<f64>],
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<SimRow>, CommandError> {
     let truth = Truth::new(pass)?;
     let spec = pass.spec()?;
-    let plates = pass.plates()?;
     let t0_k = pass.sensors.initial_c + ZERO_CELSIUS_K;
     let mut forward: Vec<Forward> = plates
         .iter()
@@ -393,13 +408,13 @@ pub fn simulate(pass: &PassFile, progress: &mut dyn FnMut(usize, usize)) -> Resu
             v
         }
     };
-    let (mut q_prev, mut shadow) = truth.fluxes(&plates, 0.0)?;
+    let (mut q_prev, mut shadow) = truth.fluxes(plates, 0.0)?;
     let mut rows = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let t = k as f64 * dt;
         if k > 0 {
             for j in 1..=sub {
-                let (q, s) = truth.fluxes(&plates, t - dt + j as f64 * h)?;
+                let (q, s) = truth.fluxes(plates, t - dt + j as f64 * h)?;
                 for (m, f) in forward.iter_mut().enumerate() {
                     match f {
                         Forward::Lumped(p) => p.advance(h, q_prev[m], q[m]),
