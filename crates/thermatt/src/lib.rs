@@ -26,6 +26,7 @@
 //! | [`sensor`] | sensor plates: materials, coatings, presets, lumped (1.2) and 1-D (1.4–1.7) forward models |
 //! | [`ihcp`] | online inverse heat conduction: absorbed flux (1.12) from plate temperatures |
 //! | [`thermocouple`] | NIST ITS-90 types K and T, both directions, cold-junction compensation |
+//! | [`filter`] | recursive attitude estimation: a multiplicative EKF on the flux measurements, with or without gyro |
 //! | [`estimator`] | end to end: timestamped temperatures → fluxes → attitude, with channel health and warm starts |
 //!
 //! ## Units and conventions
@@ -47,6 +48,7 @@
 pub mod attitude;
 pub mod epoch;
 pub mod estimator;
+pub mod filter;
 pub mod flux;
 pub mod frames;
 pub mod ihcp;

@@ -9,6 +9,7 @@
 //! * [`noise`]: the flux-noise model σ_m = δ·q_m + σ₀ and the (robust) loss of the weighted fit (issue 12).
 //! * [`confidence`]: the verdict *confident* / ambiguous from likelihood ratios, fit and predicted 1σ (issue 12).
 //! * [`information`]: the Fisher information, the Cramér–Rao covariance and the weakly observed axis (issue 12).
+//! * [`window`]: one attitude fitted jointly over a window of epochs (inertial, orbital or known rate).
 //! * [`model`]: the physical model (epoch context + plates) behind the [`FluxModel`] trait.
 
 pub mod confidence;
@@ -19,6 +20,7 @@ pub mod model;
 pub mod noise;
 pub mod problem;
 pub mod restarts;
+pub mod window;
 
 pub use confidence::{assess, ConfidenceConfig, Doubt, Verdict};
 pub use descent::{descend, Descent, DescentConfig, StopReason};
@@ -27,6 +29,7 @@ pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
 pub use noise::{Loss, NoiseModel};
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
+pub use window::{Frame, Motion, Window, WindowConfig, WindowEpoch, WindowError, WindowFit, MAX_EPOCHS};
 pub use restarts::{solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
 
 use core::fmt;
