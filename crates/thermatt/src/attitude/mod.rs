@@ -29,8 +29,8 @@ pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
 pub use noise::{Loss, NoiseModel};
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
-pub use window::{Frame, Motion, Window, WindowConfig, WindowEpoch, WindowError, WindowFit, MAX_EPOCHS};
 pub use restarts::{solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
+pub use window::{Frame, Motion, Window, WindowConfig, WindowEpoch, WindowError, WindowFit, MAX_EPOCHS};
 
 use core::fmt;
 

@@ -508,7 +508,10 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
         let mut previous: Option<T> = None;
         for (k, e) in epochs.iter().enumerate() {
             let sensors = e.model.sensor_count();
-            if e.measured_w_m2.len() != sensors || e.sigma_w_m2.len() != sensors || sensors > MAX_SENSORS || sensors == 0
+            if e.measured_w_m2.len() != sensors
+                || e.sigma_w_m2.len() != sensors
+                || sensors > MAX_SENSORS
+                || sensors == 0
             {
                 return Err(WindowError::Count {
                     epoch: k,
@@ -589,7 +592,9 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
     /// The attitude at epoch k given the reference attitude (`None` if k is outside the window).
     pub fn attitude_at(&self, reference_attitude: &Attitude<T>, k: usize) -> Option<Attitude<T>> {
         let (p, m) = self.maps(k)?;
-        Some(Attitude::from_matrix_a_unchecked(&(p * reference_attitude.matrix_a() * m)))
+        Some(Attitude::from_matrix_a_unchecked(
+            &(p * reference_attitude.matrix_a() * m),
+        ))
     }
 
     /// The reference attitude given the attitude at epoch k (`None` if k is outside the window).
@@ -631,12 +636,21 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
     }
 
     /// [`Window::evaluate_matrix`] at a reference attitude.
-    pub fn evaluate(&self, reference_attitude: &Attitude<T>, loss: &Loss<T>) -> Result<WindowEvaluation<T>, WindowError> {
+    pub fn evaluate(
+        &self,
+        reference_attitude: &Attitude<T>,
+        loss: &Loss<T>,
+    ) -> Result<WindowEvaluation<T>, WindowError> {
         self.evaluate_matrix(&reference_attitude.matrix_a(), loss)
     }
 
     /// Calls `f(z, ∂z/∂δθ, σ)` for each sensor of epoch k at the reference DCM.
-    fn epoch_rows<F: FnMut(T, Vector3<T>, T)>(&self, k: usize, a_ref: &Matrix3<T>, mut f: F) -> Result<(), WindowError> {
+    fn epoch_rows<F: FnMut(T, Vector3<T>, T)>(
+        &self,
+        k: usize,
+        a_ref: &Matrix3<T>,
+        mut f: F,
+    ) -> Result<(), WindowError> {
         let (Some(e), Some((p, m))) = (self.epochs.get(k), self.maps(k)) else {
             return Ok(());
         };
@@ -654,20 +668,28 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
 
     /// One Gauss–Newton / Levenberg–Marquardt descent from a reference attitude. Returns the minimum's DCM, its
     /// J_w, and the iterations and evaluations used.
-    fn descend(&self, start: &Matrix3<T>, config: &WindowConfig<T>) -> Result<(Matrix3<T>, T, usize, usize), WindowError> {
+    fn descend(
+        &self,
+        start: &Matrix3<T>,
+        config: &WindowConfig<T>,
+    ) -> Result<(Matrix3<T>, T, usize, usize), WindowError> {
         let mut q = UnitQuaternion::from_matrix(start);
         let mut current = self.evaluate_matrix(&q.to_rotation_matrix().into_inner(), &config.loss)?;
         let mut evaluations = 1;
         let mut lambda: T = convert(1e-3);
         let ten: T = convert(10.0);
         let lambda_max: T = convert(1e12);
-        let tol = config.step_tolerance_rad.max(T::default_epsilon().sqrt() * convert(0.1));
+        let tol = config
+            .step_tolerance_rad
+            .max(T::default_epsilon().sqrt() * convert(0.1));
         let mut iterations = 0;
         while iterations < config.max_iterations {
             iterations += 1;
             let h = current.normal;
             let scale = h.trace().abs() * T::default_epsilon() * convert(1e3) + convert::<f64, T>(1e-30);
-            let damped = h + Matrix3::from_diagonal(&(h.diagonal() * lambda)) + Matrix3::identity() * (scale * (T::one() + lambda));
+            let damped = h
+                + Matrix3::from_diagonal(&(h.diagonal() * lambda))
+                + Matrix3::identity() * (scale * (T::one() + lambda));
             let half: T = convert(0.5);
             let Some(step) = damped.cholesky().map(|c| c.solve(&(-current.gradient * half))) else {
                 lambda *= ten;
@@ -697,7 +719,12 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
                 }
             }
         }
-        Ok((q.to_rotation_matrix().into_inner(), current.cost, iterations, evaluations))
+        Ok((
+            q.to_rotation_matrix().into_inner(),
+            current.cost,
+            iterations,
+            evaluations,
+        ))
     }
 
     /// Fits the window: descents from `extra_starts` (reference-epoch attitudes), from the propagated candidates
@@ -731,7 +758,11 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
         let seeds = config.seed_epochs.min(k_count);
         let mut last_seed = None;
         for i in 0..seeds {
-            let k = if seeds > 1 { i * (k_count - 1) / (seeds - 1) } else { self.reference };
+            let k = if seeds > 1 {
+                i * (k_count - 1) / (seeds - 1)
+            } else {
+                self.reference
+            };
             if last_seed == Some(k) {
                 continue;
             }

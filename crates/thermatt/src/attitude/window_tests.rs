@@ -45,10 +45,17 @@ pub(crate) fn case1_pass(u0_deg: f64, duration_s: f64, step_s: f64) -> Pass {
         }
         .geometry(Planet::Earth)
         .unwrap();
-        let g = EpochGeometry::new(Planet::Earth, &state, &sun, SOLAR_CONSTANT_DISSERTATION_W_M2, FluxDistance::Mean)
-            .unwrap();
+        let g = EpochGeometry::new(
+            Planet::Earth,
+            &state,
+            &sun,
+            SOLAR_CONSTANT_DISSERTATION_W_M2,
+            FluxDistance::Mean,
+        )
+        .unwrap();
         let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2);
-        pass.contexts.push(EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).unwrap());
+        pass.contexts
+            .push(EpochContext::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m).unwrap());
         pass.b.push(g.b_matrix);
         pass.times.push(t);
     }
@@ -88,7 +95,9 @@ pub(crate) fn measure(
         let model = PlateModel::new(&pass.contexts[k], &pass.plates);
         let mut q = [0.0; 6];
         let mut j = [[0.0; 3]; 6];
-        model.evaluate(&truth_at(pass, motion, truth_ref, k), &mut q, &mut j).unwrap();
+        model
+            .evaluate(&truth_at(pass, motion, truth_ref, k), &mut q, &mut j)
+            .unwrap();
         let s: Vec<f64> = q.iter().map(|&v| noise.sigma(v)).collect();
         let m: Vec<f64> = q
             .iter()
@@ -235,7 +244,10 @@ fn window_crb_matches_the_empirical_covariance() {
     }
     let mean = mahalanobis / trials as f64;
     // eᵀ I e ~ χ²₃ if the CRB is attained: the mean of 300 has sd √(6/300) = 0.14; ±4 sd.
-    assert!((mean - 3.0).abs() < 4.0 * (6.0_f64 / trials as f64).sqrt(), "mean Mahalanobis {mean}");
+    assert!(
+        (mean - 3.0).abs() < 4.0 * (6.0_f64 / trials as f64).sqrt(),
+        "mean Mahalanobis {mean}"
+    );
     // Total variance ratio: trace of the empirical covariance vs the bound's (a sum of ~3 χ² terms; 300 draws
     // give a relative sd ≤ √(2/300) = 8 %; allow 30 %).
     let ratio = emp.trace() / predicted.trace();
@@ -256,9 +268,16 @@ fn window_resolves_the_ambiguous_snapshot_of_case_1_3() {
     let snap = Window::new(&ep1, motion, 0).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let s = snap.fit(&config, &[], &mut rng).unwrap();
-    let far = s.candidates().skip(1).find(|c| c.attitude.rotation_angle_to(&truth).to_degrees() > 150.0);
+    let far = s
+        .candidates()
+        .skip(1)
+        .find(|c| c.attitude.rotation_angle_to(&truth).to_degrees() > 150.0);
     assert!(far.is_some(), "the snapshot should find the far alternative: {s:?}");
-    assert!(!s.verdict.confident, "the snapshot must not be confident: {:?}", s.verdict);
+    assert!(
+        !s.verdict.confident,
+        "the snapshot must not be confident: {:?}",
+        s.verdict
+    );
     assert_eq!(s.verdict.doubt, crate::attitude::Doubt::Rival);
     // 20 minutes inertially fixed, 3 % noise: confident and right, the rival gone.
     let pass = case1_pass(0.0, 1200.0, 60.0);
@@ -270,12 +289,20 @@ fn window_resolves_the_ambiguous_snapshot_of_case_1_3() {
     let bound = w.bound.unwrap();
     let err = w.attitude.rotation_angle_to(&truth);
     assert!(w.verdict.confident, "{:?}", w.verdict);
-    assert!(err < 5.0 * bound.total_sigma_rad, "error {err} rad vs 1σ {}", bound.total_sigma_rad);
+    assert!(
+        err < 5.0 * bound.total_sigma_rad,
+        "error {err} rad vs 1σ {}",
+        bound.total_sigma_rad
+    );
     assert_eq!(w.verdict.plausible_rivals, 0);
     // The snapshot's rival, held inertially over the window, is implausible: likelihood ratio below the threshold.
     let rival = far.unwrap().attitude;
     let jr = window.evaluate(&rival, &Loss::LeastSquares).unwrap().cost;
-    assert!(jr - w.cost > -2.0 * config.confidence.min_likelihood_ratio.ln(), "rival J_w {jr} vs {}", w.cost);
+    assert!(
+        jr - w.cost > -2.0 * config.confidence.min_likelihood_ratio.ln(),
+        "rival J_w {jr} vs {}",
+        w.cost
+    );
 }
 
 #[test]
@@ -286,7 +313,10 @@ fn bad_inputs_are_typed_errors_with_the_value() {
     let ms = models(&pass);
     let ep = epochs(&pass, &ms, &meas, &sig);
     let empty: [WindowEpoch<'_, f64, PlateModel<'_, f64>>; 0] = [];
-    assert_eq!(Window::new(&empty, Motion::inertial(), 0).err(), Some(WindowError::Empty));
+    assert_eq!(
+        Window::new(&empty, Motion::inertial(), 0).err(),
+        Some(WindowError::Empty)
+    );
     assert!(matches!(
         Window::new(&ep, Motion::inertial(), 5).err(),
         Some(WindowError::ReferenceOutOfRange { index: 5, count: 3 })
@@ -295,7 +325,12 @@ fn bad_inputs_are_typed_errors_with_the_value() {
     bad[1].measured_w_m2 = &meas[1][..5];
     assert!(matches!(
         Window::new(&bad, Motion::inertial(), 0).err(),
-        Some(WindowError::Count { epoch: 1, measurements: 5, sensors: 6, .. })
+        Some(WindowError::Count {
+            epoch: 1,
+            measurements: 5,
+            sensors: 6,
+            ..
+        })
     ));
     let nan = [f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0];
     let mut bad = ep.clone();

@@ -75,12 +75,28 @@ impl<T: RealField + Copy> FilterConfig<T> {
                 Err(WindowError::InvalidParameter { what, value: to_f64(v) })
             }
         };
-        check("process noise (rad^2/s) must be finite and >= 0", self.process_noise_rad2_s, false)?;
+        check(
+            "process noise (rad^2/s) must be finite and >= 0",
+            self.process_noise_rad2_s,
+            false,
+        )?;
         check("gate (chi^2) must be finite and > 0", self.gate_chi2, true)?;
         if let Some(g) = self.gyro {
-            check("angle random walk (rad^2/s) must be finite and >= 0", g.angle_random_walk_rad2_s, false)?;
-            check("bias random walk (rad^2/s^3) must be finite and >= 0", g.bias_random_walk_rad2_s3, false)?;
-            check("initial bias sigma (rad/s) must be finite and > 0", g.initial_bias_sigma_rad_s, true)?;
+            check(
+                "angle random walk (rad^2/s) must be finite and >= 0",
+                g.angle_random_walk_rad2_s,
+                false,
+            )?;
+            check(
+                "bias random walk (rad^2/s^3) must be finite and >= 0",
+                g.bias_random_walk_rad2_s3,
+                false,
+            )?;
+            check(
+                "initial bias sigma (rad/s) must be finite and > 0",
+                g.initial_bias_sigma_rad_s,
+                true,
+            )?;
         }
         Ok(())
     }
@@ -192,7 +208,13 @@ impl<T: RealField + Copy> Mekf<T> {
         equatorial_to_orbital: &Matrix3<T>,
         config: FilterConfig<T>,
     ) -> Result<Self, WindowError> {
-        Self::new(attitude, &bound.rotation_covariance_rad2, time_s, equatorial_to_orbital, config)
+        Self::new(
+            attitude,
+            &bound.rotation_covariance_rad2,
+            time_s,
+            equatorial_to_orbital,
+            config,
+        )
     }
 
     /// Predicts to a new epoch at `time_s` (after the current one) with its B, using the gyro reading (body rate,
@@ -237,7 +259,8 @@ impl<T: RealField + Copy> Mekf<T> {
                 let two: T = convert(2.0);
                 let i3 = Matrix3::<T>::identity();
                 let qa = q.fixed_view::<3, 3>(0, 0).into_owned();
-                q.fixed_view_mut::<3, 3>(0, 0).copy_from(&(qa + i3 * (arw + brw * dt3 / three)));
+                q.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&(qa + i3 * (arw + brw * dt3 / three)));
                 q.fixed_view_mut::<3, 3>(0, 3).copy_from(&(i3 * (-brw * dt2 / two)));
                 q.fixed_view_mut::<3, 3>(3, 0).copy_from(&(i3 * (-brw * dt2 / two)));
                 q.fixed_view_mut::<3, 3>(3, 3).copy_from(&(i3 * (brw * dt)));
@@ -314,7 +337,12 @@ impl<T: RealField + Copy> Mekf<T> {
         };
         let row6 = |r: &[T; 3]| Vector6::new(r[0], r[1], r[2], T::zero(), T::zero(), T::zero());
         // Gate each sensor against the prior.
-        for (m, ((&q, r), (&meas, &s))) in flux.iter().zip(jac.iter()).zip(measured_w_m2.iter().zip(sigma_w_m2)).enumerate() {
+        for (m, ((&q, r), (&meas, &s))) in flux
+            .iter()
+            .zip(jac.iter())
+            .zip(measured_w_m2.iter().zip(sigma_w_m2))
+            .enumerate()
+        {
             let h = row6(r);
             let nu = meas - q;
             let s2 = (h.transpose() * self.p * h).x + s * s;
@@ -406,7 +434,11 @@ impl<T: RealField + Copy> Mekf<T> {
         let ei = e.try_inverse()?;
         let c = ei * self.covariance() * ei.transpose();
         let d = c.diagonal();
-        let out = [d.x.max(T::zero()).sqrt(), d.y.max(T::zero()).sqrt(), d.z.max(T::zero()).sqrt()];
+        let out = [
+            d.x.max(T::zero()).sqrt(),
+            d.y.max(T::zero()).sqrt(),
+            d.z.max(T::zero()).sqrt(),
+        ];
         out.iter().all(|v| v.is_finite()).then_some(out)
     }
 
