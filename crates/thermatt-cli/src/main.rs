@@ -44,6 +44,8 @@ enum Command {
     SimulatePass(commands::simulate_pass::SimulatePassArgs),
     /// The end-to-end estimator over a pass: temperatures → fluxes → attitude, with errors against the truth.
     Run(commands::run::RunArgs),
+    /// Accuracy and trust of the joint window fit and the MEKF over windows of epochs (Monte Carlo).
+    WindowStudy(commands::window_study::WindowStudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::PlotConvergence(a) => commands::plot_convergence::run(a),
         Command::SimulatePass(a) => commands::simulate_pass::run(a),
         Command::Run(a) => commands::run::run(a),
+        Command::WindowStudy(a) => commands::window_study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,6 +15,7 @@ pub mod simulate_sensor;
 pub mod solve;
 pub mod study;
 pub mod tc;
+pub mod window_study;
 
 /// The error of a command: a message for the user. Commands never panic on input.
 #[derive(Debug)]

@@ -55,8 +55,8 @@
 //! it says nothing about rotation about the radial axis. It still constrains the other two axes, and in an
 //! inertially fixed window the radial axis turns in the body frame between epochs, so sunlit and shadowed epochs
 //! together can determine all three. Only when every epoch is in shadow and the attitude is fixed in the orbital
-//! frame without rate (the radial axis then never moves in the body) is yaw of the reference epoch reported as
-//! undetermined ([`WindowFit::determined`]); it keeps whatever value the descent left. Short windows (1 minute,
+//! frame without rate (the radial axis then never moves in the body), or the window is a single shadowed epoch, is
+//! yaw of the reference epoch reported as undetermined ([`WindowFit::determined`]); it keeps whatever value the descent left. Short windows (1 minute,
 //! the radial axis turns by ≈ 4°) are weakly observable about that axis; the bound says so and the verdict turns
 //! *imprecise*.
 
@@ -284,6 +284,12 @@ pub struct WindowConfig<T> {
     pub merge_angle_rad: T,
     /// Thresholds of the confidence verdict.
     pub confidence: ConfidenceConfig<T>,
+    /// Goodness-of-fit significance α: besides `confidence.max_cost_per_dof`, the verdict requires J_w below the
+    /// upper-α quantile of χ² with N − k degrees of freedom (Wilson–Hilferty), the distribution of J_w at the true
+    /// attitude under the noise model for least squares. A fixed per-dof bound is loose for large windows (χ²/ν
+    /// concentrates at 1 ± √(2/ν)), so a fit stuck off the true minimum could pass it. `None` keeps the fixed
+    /// bound only.
+    pub fit_significance: Option<T>,
 }
 
 impl<T: RealField + Copy> Default for WindowConfig<T> {
@@ -305,6 +311,7 @@ impl<T: RealField + Copy> Default for WindowConfig<T> {
             step_tolerance_rad: convert(1e-9),
             merge_angle_rad: T::pi() / convert(180.0),
             confidence: ConfidenceConfig::default(),
+            fit_significance: Some(convert(1e-3)),
         }
     }
 }
@@ -319,6 +326,14 @@ impl<T: RealField + Copy> WindowConfig<T> {
                 what: "max_iterations must be > 0",
                 value: 0.0,
             });
+        }
+        if let Some(a) = self.fit_significance {
+            if !(a > T::zero() && a < T::one()) {
+                return Err(WindowError::InvalidParameter {
+                    what: "fit significance must be in (0, 1)",
+                    value: to_f64(a),
+                });
+            }
         }
         for (what, v) in [
             ("step tolerance (rad) must be finite and >= 0", self.step_tolerance_rad),
@@ -352,7 +367,7 @@ pub struct WindowFit<T> {
     /// The confidence verdict.
     pub verdict: Verdict<T>,
     /// Which reference angles the window determines (yaw is not, when every epoch is in shadow and the attitude is
-    /// fixed in the orbital frame).
+    /// fixed in the orbital frame, or the window is one shadowed epoch).
     pub determined: [bool; 3],
     /// Total measurements N.
     pub measurements: usize,
@@ -812,7 +827,7 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
             }
         }
         let still = self.motion.frame == Frame::Orbital && self.motion.body_rate_rad_s.iter().all(|w| *w == T::zero());
-        let determined = if all_yaw_blind && still {
+        let determined = if all_yaw_blind && (still || k_count == 1) {
             [true, false, true]
         } else {
             [true; 3]
@@ -825,12 +840,21 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
             n_costs += 1;
         }
         let measurements = self.measurements();
+        let k_det = determined.iter().filter(|d| **d).count();
+        let mut confidence = config.confidence;
+        if let (Some(alpha), true) = (config.fit_significance, measurements > k_det) {
+            let dof = (measurements - k_det) as f64;
+            let q = chi2_upper_quantile(dof, to_f64(alpha)) / dof;
+            if q.is_finite() {
+                confidence.max_cost_per_dof = confidence.max_cost_per_dof.min(convert(q));
+            }
+        }
         let verdict = assess(
             costs.get(..n_costs).unwrap_or(&[]),
             measurements,
-            determined.iter().filter(|d| **d).count(),
+            k_det,
             bound.as_ref(),
-            &config.confidence,
+            &confidence,
         );
         Ok(WindowFit {
             attitude: best.attitude,
@@ -850,6 +874,29 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
             evaluations,
         })
     }
+}
+
+/// The upper-α quantile of χ² with ν degrees of freedom by the Wilson–Hilferty cube-root approximation
+/// (relative error below 2 % for ν ≥ 3 at α ≥ 1e-3, 0.2 % from ν = 10), ν (1 − 2/(9ν) + z √(2/(9ν)))³ with z the upper-α normal
+/// quantile, found by bisection on erfc.
+pub fn chi2_upper_quantile(dof: f64, alpha: f64) -> f64 {
+    if !(dof > 0.0 && alpha > 0.0 && alpha < 1.0) {
+        return f64::NAN;
+    }
+    // Upper tail of the standard normal: Q(z) = erfc(z/√2)/2, decreasing in z.
+    let (mut lo, mut hi) = (-40.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if 0.5 * libm::erfc(mid / core::f64::consts::SQRT_2) > alpha {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let z = 0.5 * (lo + hi);
+    let c = 2.0 / (9.0 * dof);
+    let t = 1.0 - c + z * libm::sqrt(c);
+    dof * t * t * t
 }
 
 /// Table of distinct window minima, sorted by J_w.

@@ -235,8 +235,7 @@ fn window_crb_matches_the_empirical_covariance() {
         let window = Window::new(&ep, motion, 0).unwrap();
         let fit = window.fit(&config, &[truth], &mut rng).unwrap();
         // Error rotation vector in the reference body frame: Â = exp(−[e×]) A.
-        let d = Rotation3::from_matrix_unchecked(fit.attitude.matrix_a() * truth.matrix_a().transpose());
-        let err = -d.scaled_axis();
+        let err = -UnitQuaternion::from_matrix(&(fit.attitude.matrix_a() * truth.matrix_a().transpose())).scaled_axis();
         let info = window.evaluate(&truth, &Loss::LeastSquares).unwrap().information;
         mahalanobis += (err.transpose() * info * err).x;
         emp += err * err.transpose();
@@ -438,4 +437,47 @@ fn f32_window_fit_runs_and_recovers_the_truth() {
     // f32 flux rounding (≈1e-7 relative) against 3 % σ: the optimum moves by ≪ 0.01°; 0.05° allows for the f32
     // B matrices' rounding (1e-7) amplified by the descent's √ε stopping.
     assert!(fit.attitude.rotation_angle_to(&t32).to_degrees() < 0.05, "{fit:?}");
+}
+
+#[test]
+fn chi2_quantile_matches_tables() {
+    // Tabulated upper quantiles (Abramowitz & Stegun Table 26.8): ν = 3, α = 1e-3: 16.266; ν = 10, α = 0.05:
+    // 18.307; ν = 100, α = 1e-3: 149.449. Wilson–Hilferty is within 2 % at ν = 3 (conservative: above) and far better at larger ν.
+    for (dof, alpha, table, tol) in [
+        (3.0, 1e-3, 16.266, 0.02),
+        (10.0, 0.05, 18.307, 0.002),
+        (100.0, 1e-3, 149.449, 0.002),
+    ] {
+        let q = chi2_upper_quantile(dof, alpha);
+        assert!((q / table - 1.0).abs() < tol, "ν = {dof}, α = {alpha}: {q} vs {table}");
+    }
+    assert!(chi2_upper_quantile(0.0, 0.1).is_nan() && chi2_upper_quantile(5.0, 1.0).is_nan());
+}
+
+#[test]
+fn an_inconsistent_fit_is_not_confident() {
+    // 20 minutes inertially fixed at 3 % noise, but the fit is told σ/√2: J_w/ν ≈ 2, below the fixed bound of 4
+    // per dof yet far above the χ² quantile of ν ≈ 120 (1.4 at α = 1e-3), so the verdict must be a poor fit.
+    let pass = case1_pass(0.0, 1200.0, 60.0);
+    let truth = truth_1_3();
+    let motion = Motion::inertial();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
+    let (meas, sig) = measure(&pass, &motion, &truth, &noise3(), Some(&mut rng));
+    let shrunk: Vec<Vec<f64>> = sig
+        .iter()
+        .map(|v| v.iter().map(|s| s / 2f64.sqrt()).collect())
+        .collect();
+    let ms = models(&pass);
+    let ep = epochs(&pass, &ms, &meas, &shrunk);
+    let window = Window::new(&ep, motion, 0).unwrap();
+    let fit = window.fit(&WindowConfig::default(), &[], &mut rng).unwrap();
+    let per_dof = fit.verdict.cost_per_dof;
+    assert!(per_dof > 1.5 && per_dof < 4.0, "J_w/ν = {per_dof}");
+    assert_eq!(fit.verdict.doubt, crate::attitude::Doubt::PoorFit);
+    let loose = WindowConfig {
+        fit_significance: None,
+        ..WindowConfig::default()
+    };
+    let fit = window.fit(&loose, &[], &mut rng).unwrap();
+    assert!(fit.verdict.confident, "{:?}", fit.verdict);
 }
