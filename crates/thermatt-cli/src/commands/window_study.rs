@@ -594,7 +594,7 @@ fn summarise(minutes: f64, inertial: bool, noise: f64, regime: &'static str, run
     let cerr: Vec<f64> = conf.iter().map(|r| r.error_deg).collect();
     let wrong = conf
         .iter()
-        .filter(|r| !(r.error_deg <= 5.0 * r.sigma_deg) || r.error_deg > 20.0)
+        .filter(|r| beyond(r.error_deg, 5.0 * r.sigma_deg) || r.error_deg > 20.0)
         .count();
     let mut eff = [f64::NAN; 3];
     for (i, slot) in eff.iter_mut().enumerate() {
@@ -626,6 +626,11 @@ fn summarise(minutes: f64, inertial: bool, noise: f64, regime: &'static str, run
         efficiency: eff,
         sigma_p50: quantile(&sig, 0.5),
     }
+}
+
+/// `true` when `x` exceeds `limit` or either is NaN (a missing σ counts against the result).
+fn beyond(x: f64, limit: f64) -> bool {
+    !matches!(x.partial_cmp(&limit), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal))
 }
 
 fn pct(n: usize, d: usize) -> String {
@@ -708,7 +713,7 @@ fn markdown(
                     let fe: Vec<f64> = sel.iter().map(|f| f.final_error_deg).collect();
                     let out5 = sel
                         .iter()
-                        .filter(|f| !(f.final_error_deg <= 5.0 * f.final_sigma_deg))
+                        .filter(|f| beyond(f.final_error_deg, 5.0 * f.final_sigma_deg))
                         .count();
                     let (nis, dof) = sel.iter().fold((0.0, 0usize), |(a, b), f| (a + f.nis, b + f.dof));
                     let init_wrong = sel.iter().filter(|f| f.initial_error_deg > 20.0).count();
@@ -716,7 +721,7 @@ fn markdown(
                     let cfe: Vec<f64> = ci.iter().map(|f| f.final_error_deg).collect();
                     let c5 = ci
                         .iter()
-                        .filter(|f| !(f.final_error_deg <= 5.0 * f.final_sigma_deg))
+                        .filter(|f| beyond(f.final_error_deg, 5.0 * f.final_sigma_deg))
                         .count();
                     let _ = writeln!(
                         s,
