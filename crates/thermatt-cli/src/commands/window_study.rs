@@ -630,7 +630,10 @@ fn summarise(minutes: f64, inertial: bool, noise: f64, regime: &'static str, run
 
 /// `true` when `x` exceeds `limit` or either is NaN (a missing σ counts against the result).
 fn beyond(x: f64, limit: f64) -> bool {
-    !matches!(x.partial_cmp(&limit), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal))
+    !matches!(
+        x.partial_cmp(&limit),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
 }
 
 fn pct(n: usize, d: usize) -> String {
