@@ -76,8 +76,9 @@ pub struct WindowStudyArgs {
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Output folder for `window-study.{csv,md}`, `window-study-runs.csv` and `window-study-mekf.csv`.
-    #[arg(long, default_value = "target/window-study")]
+    /// Output folder for `window-study.{csv,md}`, `window-study-runs.csv` and `window-study-mekf.csv`
+    /// (`--out`, as the other studies; `--output` is an alias).
+    #[arg(long = "out", visible_alias = "output", default_value = "target/window-study")]
     pub output: PathBuf,
     /// A reduced configuration for smoke tests: 2 case trials, 4 geometries, lengths 0 and 5 min, noise 3 %.
     #[arg(long)]
