@@ -47,7 +47,9 @@
 //! random starts. Distinct minima (farther apart than the merge angle) are kept in a table with their J_w. The
 //! Fisher information is merged over all epochs at the best minimum (rows ∂z/∂ξ_r = ∂z/∂δθ · E_r, in the
 //! reference epoch's angles) and gives the [`Bound`]; [`super::assess`] gives the [`Verdict`] with N = K·M
-//! measurements.
+//! measurements. The bound is over the reference epoch's angles, so a reference attitude at gimbal lock has no
+//! bound (the verdict says so); [`WindowFit::rotation_information`] (over δθ) is regular there, and another
+//! reference epoch can be chosen.
 //!
 //! ## Observability
 //!
