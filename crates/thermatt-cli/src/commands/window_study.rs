@@ -874,7 +874,7 @@ pub fn campaign(args: &WindowStudyArgs) -> Result<Report, CommandError> {
     if let Some(bad) = a
         .minutes
         .iter()
-        .find(|m| !(m.is_finite() && **m >= 0.0 && **m * 60.0 / a.step < 64.0))
+        .find(|m| !(m.is_finite() && **m >= 0.0 && (**m * 60.0 / a.step).round() + 1.0 <= 64.0))
     {
         return Err(CommandError(format!(
             "--minutes {bad}: must be ≥ 0 and give at most 64 epochs at --step {}",
