@@ -46,6 +46,8 @@ enum Command {
     Run(commands::run::RunArgs),
     /// Single-bit upsets of the estimator during a pass, classified per protection level.
     FaultInject(commands::fault_inject::FaultInjectArgs),
+    /// Accuracy and trust of the joint window fit and the MEKF over windows of epochs (Monte Carlo).
+    WindowStudy(commands::window_study::WindowStudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::SimulatePass(a) => commands::simulate_pass::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::FaultInject(a) => commands::fault_inject::run(a),
+        Command::WindowStudy(a) => commands::window_study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
