@@ -5,6 +5,7 @@
 
 pub mod accuracy;
 pub mod commands;
+pub mod confidence_mc;
 pub mod csv;
 pub mod ihcp_batch;
 pub mod plot;

@@ -146,6 +146,31 @@ typedef enum thermatt_plate {
   THERMATT_PLATE_DRTP2 = 1,
 } thermatt_plate;
 
+// Why an estimate is not confident (`thermatt_confidence.doubt`), the first that applies in this order.
+typedef enum thermatt_doubt {
+  // Confident.
+  THERMATT_DOUBT_NONE = 0,
+  // The Fisher information is singular, or the noise level is unknown: no bound.
+  THERMATT_DOUBT_NO_BOUND = 1,
+  // The best fit is worse than the noise model allows (J_w per degree of freedom above the bound): the noise
+  // model understates the noise, or the flux model is wrong.
+  THERMATT_DOUBT_POOR_FIT = 2,
+  // A distinct candidate is plausible (likelihood ratio at or above the threshold).
+  THERMATT_DOUBT_RIVAL = 3,
+  // The predicted total 1σ exceeds the bound.
+  THERMATT_DOUBT_IMPRECISE = 4,
+} thermatt_doubt;
+
+// The loss of the weighted fit (`thermatt_set_noise_model`).
+typedef enum thermatt_loss {
+  // Least squares: maximum likelihood under Gaussian noise.
+  THERMATT_LOSS_LEAST_SQUARES = 0,
+  // Huber; parameter k in σ (0 → 1.345, 95 % Gaussian efficiency).
+  THERMATT_LOSS_HUBER = 1,
+  // Cauchy; parameter c in σ (0 → 2.385, 95 % Gaussian efficiency).
+  THERMATT_LOSS_CAUCHY = 2,
+} thermatt_loss;
+
 // An initialised context, living in caller storage. Opaque to C.
 typedef struct thermatt_context thermatt_context;
 
@@ -199,6 +224,44 @@ typedef struct thermatt_candidate {
   double cost_w2_m4;
 } thermatt_candidate;
 
+// The Cramér–Rao bound at the solution and the verdict built on the candidates' likelihood ratios.
+typedef struct thermatt_confidence {
+  // The bound and verdict were computed for this result.
+  bool assessed;
+  // Confident: no plausible rival, a fit consistent with the noise model and enough precision. When `false`
+  // the estimate is ambiguous or doubtful; see `doubt` and the candidates.
+  bool confident;
+  // The fit was weighted by a noise model (`thermatt_set_noise_model`); otherwise σ was estimated from the
+  // residual, σ̂² = J/(M − n).
+  bool weighted;
+  // A bound is available (`sigma_deg`, `total_sigma_deg`, `condition`, `weak_axis_body` are valid; all 0
+  // otherwise).
+  bool has_bound;
+  // Why not confident (`thermatt_doubt`, as its number).
+  uint32_t doubt;
+  // Candidates other than the best whose likelihood ratio is at or above the threshold.
+  uint32_t plausible_rivals;
+  // Predicted 1σ (deg) of pitch, yaw, roll; 0 for an angle that is not determined (yaw in shadow).
+  double sigma_deg[3];
+  // Predicted RMS of the total rotation error (deg).
+  double total_sigma_deg;
+  // Condition number of the Fisher information over the determined angles (1 is ideal).
+  double condition;
+  // Unit body-frame axis about which the rotation is least well determined (sign arbitrary).
+  double weak_axis_body[3];
+  // Predicted 1σ of rotation about `weak_axis_body` (deg).
+  double weak_sigma_deg;
+  // J_w of the best over its degrees of freedom (M − n); a large value means a poor fit.
+  double cost_per_dof;
+  // σ̂ (W/m²) behind an unweighted verdict; 0 for a weighted fit or when M − n = 0.
+  double sigma_hat_w_m2;
+  // J_w (dimensionless: Σ ρ of the whitened residuals, or J/σ̂²) of each candidate, best first, as in
+  // `thermatt_result.candidates`.
+  double weighted_costs[THERMATT_MAX_CANDIDATES];
+  // Likelihood ratio exp(−(J_w − J_w,best)/2) of each candidate against the best (1 for the best).
+  double likelihood_ratios[THERMATT_MAX_CANDIDATES];
+} thermatt_confidence;
+
 // The result of a determination.
 typedef struct thermatt_result {
   // Pitch ϑ (deg) of the body frame relative to the orbital frame (n, r, b), in [−90, 90].
@@ -246,6 +309,9 @@ typedef struct thermatt_result {
   double data_age_s;
   // Temperature pipeline only: `true` when the estimate was warm-started from the previous one.
   bool warm_start;
+  // The information bound and the verdict (issue 12); `assessed` is `false` where they were not computed
+  // (the temperature pipeline, for now).
+  struct thermatt_confidence confidence;
 } thermatt_result;
 
 // A plate sensor of the temperature pipeline: a preset plate and its outward normal in the body frame.
@@ -362,6 +428,22 @@ enum thermatt_status thermatt_set_sensors(struct thermatt_context *ctx,
 enum thermatt_status thermatt_push_fluxes(struct thermatt_context *ctx,
                                           const double *fluxes_w_m2,
                                           size_t count);
+
+// The flux-noise model σ_m = `relative`·q_m + `floor_w_m2` (W/m²) and the loss of the weighted fit used by
+// `thermatt_solve` (issue 12). `loss_kind` is a `thermatt_loss` (0 least squares, 1 Huber, 2 Cauchy);
+// `loss_param` its k or c in σ, 0 for the default (1.345 / 2.385). `relative` = `floor_w_m2` = 0 with least
+// squares returns to the unweighted fit (the default). Clears the last result.
+//
+// Errors: `NON_FINITE`; `OUT_OF_RANGE` for a negative `relative` or `loss_param`, a floor ≤ 0 (unless both parts
+// are 0), or a robust loss without a noise model; `UNKNOWN_VALUE` for an unknown `loss_kind`.
+//
+// # Safety
+// `ctx` from `thermatt_context_init`.
+enum thermatt_status thermatt_set_noise_model(struct thermatt_context *ctx,
+                                              double relative,
+                                              double floor_w_m2,
+                                              uint32_t loss_kind,
+                                              double loss_param);
 
 // The default solve options: 1000 restarts, seed 1, the dissertation's albedo model.
 struct thermatt_solve_options thermatt_solve_options_default(void);

@@ -4,7 +4,7 @@ use crate::status::thermatt_status as S;
 use crate::types::*;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use thermatt::attitude::{self, AttitudeError, PlateModel, Problem, RestartConfig, StopReason};
+use thermatt::attitude::{self, AttitudeError, Doubt, Loss, NoiseModel, PlateModel, Problem, RestartConfig, StopReason};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::flux::{AlbedoModel, EpochContext, FluxEnvironment, FluxError, Plate};
 
@@ -56,6 +56,8 @@ pub struct Context {
     measured: [Real; THERMATT_MAX_SENSORS],
     measured_count: usize,
     result: Option<thermatt_result>,
+    noise: Option<NoiseModel<Real>>,
+    loss: Loss<Real>,
 }
 
 fn orbit_status(e: OrbitError) -> S {
@@ -96,7 +98,44 @@ impl Context {
             measured: [0.0; THERMATT_MAX_SENSORS],
             measured_count: 0,
             result: None,
+            noise: None,
+            loss: Loss::LeastSquares,
         }
+    }
+
+    /// The noise model and loss of the weighted fit. `relative` = `floor_w_m2` = 0 with least squares returns to
+    /// the unweighted fit. `loss_param` 0 takes the loss's 95 %-efficiency default.
+    ///
+    /// Errors: `NON_FINITE` for NaN/infinite numbers; `OUT_OF_RANGE` for a negative relative part, a floor ≤ 0
+    /// (unless both are 0), a negative loss parameter, or a robust loss without a noise model; `UNKNOWN_VALUE` for
+    /// an unknown loss kind.
+    pub fn set_noise_model(&mut self, relative: f64, floor_w_m2: f64, loss_kind: u32, loss_param: f64) -> Result<(), S> {
+        finite(&[relative, floor_w_m2, loss_param])?;
+        if loss_param < 0.0 {
+            return Err(S::OutOfRange);
+        }
+        let p: Real = convert(loss_param);
+        let loss = match loss_kind {
+            0 => Loss::LeastSquares,
+            1 if loss_param == 0.0 => Loss::huber(),
+            1 => Loss::Huber { k: p },
+            2 if loss_param == 0.0 => Loss::cauchy(),
+            2 => Loss::Cauchy { c: p },
+            _ => return Err(S::UnknownValue),
+        };
+        loss.validate().map_err(|_| S::OutOfRange)?;
+        let noise = if relative == 0.0 && floor_w_m2 == 0.0 {
+            if loss != Loss::LeastSquares {
+                return Err(S::OutOfRange);
+            }
+            None
+        } else {
+            Some(NoiseModel::new(convert(relative), convert(floor_w_m2)).map_err(|_| S::OutOfRange)?)
+        };
+        self.noise = noise;
+        self.loss = loss;
+        self.result = None;
+        Ok(())
     }
 
     /// `true` if the magic number is intact.
@@ -290,6 +329,8 @@ impl Context {
         let problem = Problem::new(&model, measured).map_err(attitude_status)?;
         let cfg = RestartConfig::<Real> {
             restarts: options.restarts as usize,
+            noise: self.noise,
+            loss: self.loss,
             ..RestartConfig::default()
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
@@ -322,6 +363,7 @@ impl Context {
             t_s: 0.0,
             data_age_s: 0.0,
             warm_start: false,
+            confidence: confidence_c(&sol),
         };
         if !result_is_finite(&result) {
             return Err(S::SolverFailed);
@@ -441,11 +483,80 @@ pub fn stop_reason(stop: StopReason) -> thermatt_stop_reason {
 
 fn result_is_finite(r: &thermatt_result) -> bool {
     let scalars = [r.pitch_deg, r.yaw_deg, r.roll_deg, r.cost_w2_m4];
+    let c = &r.confidence;
+    let conf = [
+        c.total_sigma_deg,
+        c.condition,
+        c.weak_sigma_deg,
+        c.cost_per_dof,
+        c.sigma_hat_w_m2,
+    ];
     scalars
         .iter()
         .chain(&r.quaternion_wxyz)
         .chain(&r.residuals_w_m2)
+        .chain(&conf)
+        .chain(&c.sigma_deg)
+        .chain(&c.weak_axis_body)
+        .chain(&c.weighted_costs)
+        .chain(&c.likelihood_ratios)
         .all(|v| v.is_finite())
+}
+
+/// The C form of a solution's bound and verdict. Non-finite values (none are expected: the library never
+/// reports NaN) become 0, and `cost_per_dof` is capped at `f64::MAX`.
+pub(crate) fn confidence_c(sol: &attitude::Solution<Real>) -> thermatt_confidence {
+    let f = |x: Real| {
+        let v = real_to_f64(x);
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
+    };
+    let deg = |x: Real| f(x).to_degrees();
+    let v = &sol.verdict;
+    let mut out = thermatt_confidence {
+        assessed: true,
+        confident: v.confident,
+        weighted: sol.weighted,
+        doubt: match v.doubt {
+            Doubt::None => thermatt_doubt::None,
+            Doubt::NoBound => thermatt_doubt::NoBound,
+            Doubt::PoorFit => thermatt_doubt::PoorFit,
+            Doubt::Rival => thermatt_doubt::Rival,
+            Doubt::Imprecise => thermatt_doubt::Imprecise,
+        } as u32,
+        plausible_rivals: u32::try_from(v.plausible_rivals).unwrap_or(u32::MAX),
+        cost_per_dof: {
+            let c = real_to_f64(v.cost_per_dof);
+            if c.is_finite() {
+                c
+            } else {
+                f64::MAX
+            }
+        },
+        sigma_hat_w_m2: sol.sigma_hat_w_m2.map_or(0.0, f),
+        ..thermatt_confidence::NONE
+    };
+    if let Some(b) = sol.bound.as_ref() {
+        out.has_bound = true;
+        out.sigma_deg = b.sigma_rad.map(|s| s.map_or(0.0, deg));
+        out.total_sigma_deg = deg(b.total_sigma_rad);
+        out.condition = f(b.condition);
+        out.weak_axis_body = [f(b.weak_axis_body.x), f(b.weak_axis_body.y), f(b.weak_axis_body.z)];
+        out.weak_sigma_deg = deg(b.weak_sigma_rad);
+    }
+    for ((w, l), c) in out
+        .weighted_costs
+        .iter_mut()
+        .zip(out.likelihood_ratios.iter_mut())
+        .zip(sol.candidates())
+    {
+        *w = f(c.weighted_cost);
+        *l = f(c.likelihood_ratio);
+    }
+    out
 }
 
 fn attitude_status(e: AttitudeError) -> S {

@@ -341,6 +341,31 @@ pub unsafe extern "C" fn thermatt_push_fluxes(
     status(c.push_fluxes(q))
 }
 
+/// The flux-noise model σ_m = `relative`·q_m + `floor_w_m2` (W/m²) and the loss of the weighted fit used by
+/// `thermatt_solve` (issue 12). `loss_kind` is a `thermatt_loss` (0 least squares, 1 Huber, 2 Cauchy);
+/// `loss_param` its k or c in σ, 0 for the default (1.345 / 2.385). `relative` = `floor_w_m2` = 0 with least
+/// squares returns to the unweighted fit (the default). Clears the last result.
+///
+/// Errors: `NON_FINITE`; `OUT_OF_RANGE` for a negative `relative` or `loss_param`, a floor ≤ 0 (unless both parts
+/// are 0), or a robust loss without a noise model; `UNKNOWN_VALUE` for an unknown `loss_kind`.
+///
+/// # Safety
+/// `ctx` from `thermatt_context_init`.
+#[no_mangle]
+pub unsafe extern "C" fn thermatt_set_noise_model(
+    ctx: *mut thermatt_context,
+    relative: f64,
+    floor_w_m2: f64,
+    loss_kind: u32,
+    loss_param: f64,
+) -> thermatt_status {
+    // SAFETY: forwarded caller guarantees.
+    match unsafe { context_mut(ctx) } {
+        Ok(c) => status(c.set_noise_model(relative, floor_w_m2, loss_kind, loss_param)),
+        Err(e) => e,
+    }
+}
+
 /// The default solve options: 1000 restarts, seed 1, the dissertation's albedo model.
 #[no_mangle]
 pub extern "C" fn thermatt_solve_options_default() -> thermatt_solve_options {

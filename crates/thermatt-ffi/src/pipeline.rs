@@ -176,5 +176,6 @@ fn result_of(e: &Estimate<Real>) -> thermatt_result {
         t_s: e.t_s,
         data_age_s: e.data_age_s,
         warm_start: matches!(e.start, thermatt::estimator::StartKind::Warm),
+        confidence: thermatt_confidence::NONE,
     }
 }

@@ -142,6 +142,102 @@ pub struct thermatt_result {
     pub data_age_s: f64,
     /// Temperature pipeline only: `true` when the estimate was warm-started from the previous one.
     pub warm_start: bool,
+    /// The information bound and the verdict (issue 12); `assessed` is `false` where they were not computed
+    /// (the temperature pipeline, for now).
+    pub confidence: thermatt_confidence,
+}
+
+/// Why an estimate is not confident (`thermatt_confidence.doubt`), the first that applies in this order.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_doubt {
+    /// Confident.
+    None = 0,
+    /// The Fisher information is singular, or the noise level is unknown: no bound.
+    NoBound = 1,
+    /// The best fit is worse than the noise model allows (J_w per degree of freedom above the bound): the noise
+    /// model understates the noise, or the flux model is wrong.
+    PoorFit = 2,
+    /// A distinct candidate is plausible (likelihood ratio at or above the threshold).
+    Rival = 3,
+    /// The predicted total 1σ exceeds the bound.
+    Imprecise = 4,
+}
+
+/// The Cramér–Rao bound at the solution and the verdict built on the candidates' likelihood ratios.
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct thermatt_confidence {
+    /// The bound and verdict were computed for this result.
+    pub assessed: bool,
+    /// Confident: no plausible rival, a fit consistent with the noise model and enough precision. When `false`
+    /// the estimate is ambiguous or doubtful; see `doubt` and the candidates.
+    pub confident: bool,
+    /// The fit was weighted by a noise model (`thermatt_set_noise_model`); otherwise σ was estimated from the
+    /// residual, σ̂² = J/(M − n).
+    pub weighted: bool,
+    /// A bound is available (`sigma_deg`, `total_sigma_deg`, `condition`, `weak_axis_body` are valid; all 0
+    /// otherwise).
+    pub has_bound: bool,
+    /// Why not confident (`thermatt_doubt`, as its number).
+    pub doubt: u32,
+    /// Candidates other than the best whose likelihood ratio is at or above the threshold.
+    pub plausible_rivals: u32,
+    /// Predicted 1σ (deg) of pitch, yaw, roll; 0 for an angle that is not determined (yaw in shadow).
+    pub sigma_deg: [f64; 3],
+    /// Predicted RMS of the total rotation error (deg).
+    pub total_sigma_deg: f64,
+    /// Condition number of the Fisher information over the determined angles (1 is ideal).
+    pub condition: f64,
+    /// Unit body-frame axis about which the rotation is least well determined (sign arbitrary).
+    pub weak_axis_body: [f64; 3],
+    /// Predicted 1σ of rotation about `weak_axis_body` (deg).
+    pub weak_sigma_deg: f64,
+    /// J_w of the best over its degrees of freedom (M − n); a large value means a poor fit.
+    pub cost_per_dof: f64,
+    /// σ̂ (W/m²) behind an unweighted verdict; 0 for a weighted fit or when M − n = 0.
+    pub sigma_hat_w_m2: f64,
+    /// J_w (dimensionless: Σ ρ of the whitened residuals, or J/σ̂²) of each candidate, best first, as in
+    /// `thermatt_result.candidates`.
+    pub weighted_costs: [f64; THERMATT_MAX_CANDIDATES],
+    /// Likelihood ratio exp(−(J_w − J_w,best)/2) of each candidate against the best (1 for the best).
+    pub likelihood_ratios: [f64; THERMATT_MAX_CANDIDATES],
+}
+
+impl thermatt_confidence {
+    /// Not assessed: all zero.
+    pub const NONE: thermatt_confidence = thermatt_confidence {
+        assessed: false,
+        confident: false,
+        weighted: false,
+        has_bound: false,
+        doubt: thermatt_doubt::NoBound as u32,
+        plausible_rivals: 0,
+        sigma_deg: [0.0; 3],
+        total_sigma_deg: 0.0,
+        condition: 0.0,
+        weak_axis_body: [0.0; 3],
+        weak_sigma_deg: 0.0,
+        cost_per_dof: 0.0,
+        sigma_hat_w_m2: 0.0,
+        weighted_costs: [0.0; THERMATT_MAX_CANDIDATES],
+        likelihood_ratios: [0.0; THERMATT_MAX_CANDIDATES],
+    };
+}
+
+/// The loss of the weighted fit (`thermatt_set_noise_model`).
+#[repr(C)]
+#[allow(non_camel_case_types)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum thermatt_loss {
+    /// Least squares: maximum likelihood under Gaussian noise.
+    LeastSquares = 0,
+    /// Huber; parameter k in σ (0 → 1.345, 95 % Gaussian efficiency).
+    Huber = 1,
+    /// Cauchy; parameter c in σ (0 → 2.385, 95 % Gaussian efficiency).
+    Cauchy = 2,
 }
 
 /// Why a channel of the temperature pipeline was left out of an estimate (`thermatt_result.exclusions`).

@@ -56,6 +56,40 @@ pub struct MonteCarloArgs {
     /// Also print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Issue 12: run the weighted fit with its bound and verdict beside the unweighted baseline, over the nine
+    /// reference cases (`--draws` each) and `--geometries` random ones; writes `<stem>.md` and `<stem>-runs.csv`.
+    #[arg(long)]
+    pub confidence: bool,
+    /// `--confidence`: noise draws per level for each reference case (0: random geometries only).
+    #[arg(long, default_value_t = 20)]
+    pub draws: usize,
+    /// `--confidence`: σ₀ of the estimator's noise model (W/m²). The simulated noise is purely relative, so the
+    /// matched model has a negligible floor; a larger one overstates the noise of dim faces.
+    #[arg(long, default_value_t = 0.01)]
+    pub sigma_floor: f64,
+    /// `--confidence`: the estimator's relative noise as a multiple of the true level (1 = matched; 0.5 = the
+    /// model understates the noise by half).
+    #[arg(long, default_value_t = 1.0)]
+    pub sigma_scale: f64,
+    /// `--confidence`: disturb the most illuminated sensor by this fraction (0.3 = +30 %) and compare least
+    /// squares, Huber and Cauchy.
+    #[arg(long)]
+    pub disturb: Option<f64>,
+    /// `--confidence`: minimum likelihood ratio of a plausible rival (default: the library's).
+    #[arg(long)]
+    pub min_lr: Option<f64>,
+    /// `--confidence`: largest J_w per degree of freedom (default: the library's).
+    #[arg(long)]
+    pub max_cost_per_dof: Option<f64>,
+    /// `--confidence`: largest predicted total 1σ (deg) (default: the library's).
+    #[arg(long)]
+    pub max_sigma_deg: Option<f64>,
+    /// `--confidence`: file stem of the outputs.
+    #[arg(long, default_value = "confidence")]
+    pub stem: String,
+    /// `--confidence`: folder of the reference cases.
+    #[arg(long, default_value = "fixtures/dissertation")]
+    pub cases: PathBuf,
 }
 
 /// One determination.
@@ -403,6 +437,38 @@ pub fn run(args: &MonteCarloArgs) -> Result<(), CommandError> {
         .num_threads(args.threads)
         .build()
         .map_err(|e| CommandError(format!("thread pool: {e}")))?;
+    if args.confidence {
+        let mut confidence = thermatt::attitude::ConfidenceConfig::<f64>::default();
+        if let Some(v) = args.min_lr {
+            confidence.min_likelihood_ratio = v;
+        }
+        if let Some(v) = args.max_cost_per_dof {
+            confidence.max_cost_per_dof = v;
+        }
+        if let Some(v) = args.max_sigma_deg {
+            confidence.max_sigma_rad = v.to_radians();
+        }
+        let settings = crate::confidence_mc::Settings {
+            geometries,
+            draws: if args.small { 1 } else { args.draws },
+            noise: args.noise.clone(),
+            restarts,
+            seed: args.seed,
+            sigma_floor: args.sigma_floor,
+            sigma_scale: args.sigma_scale,
+            disturb: args.disturb,
+            confidence,
+            cases_dir: args.cases.clone(),
+        };
+        let md = pool.install(|| crate::confidence_mc::run(&settings, &args.out, &args.stem, !args.no_progress))?;
+        print!("{md}");
+        eprintln!(
+            "wrote {}.md and {}-runs.csv",
+            args.out.join(&args.stem).display(),
+            args.out.join(&args.stem).display()
+        );
+        return Ok(());
+    }
     let report = pool.install(|| campaign(geometries, &args.noise, restarts, args.seed, !args.no_progress))?;
     let base = args.out.join("montecarlo");
     write_text(&base.with_extension("md"), &markdown(&report))?;

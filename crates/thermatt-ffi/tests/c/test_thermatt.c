@@ -93,10 +93,79 @@ static void replay(const char *name, const thermatt_kepler *k, double u_deg, dou
         CHECK(rotation_deg(r.quaternion_wxyz, q_true) < 0.01);
     } else {
         CHECK(fabs(r.pitch_deg - pitch) < 0.01 && fabs(r.roll_deg - roll) < 0.01 && r.yaw_deg == 0.0);
+        /* Yaw is held in shadow: no sigma for it. */
+        CHECK(r.confidence.sigma_deg[1] == 0.0);
     }
+    /* Unweighted: the bound and verdict use sigma estimated from the residual. */
+    CHECK(r.confidence.assessed && !r.confidence.weighted && r.confidence.has_bound);
+    CHECK(r.confidence.likelihood_ratios[0] == 1.0);
     CHECK(r.cost_w2_m4 >= 0.0 && r.cost_w2_m4 < 1e-6);
     printf("case %s: (%.4f, %.4f, %.4f) deg, J = %.3g, %u descents\n", name, r.pitch_deg, r.yaw_deg, r.roll_deg,
            r.cost_w2_m4, r.restarts);
+}
+
+/* Issue 12: the weighted fit, its bound and the verdict. Case 2.1's golden fluxes with a deterministic +-1 %
+ * perturbation (the size of the 1 % noise model), so the truth basin is right and the rival (146 deg away,
+ * J = 4e5 W^2/m^4 noise-free) is implausible. */
+static void weighted(const thermatt_kepler *k, const double q21[6]) {
+    thermatt_context *ctx = fresh();
+    thermatt_solve_options opts = thermatt_solve_options_default();
+    thermatt_result r;
+    double q[6], q_true[4];
+    const double dq[6] = {0.01, -0.01, 0.005, -0.005, 0.01, -0.01};
+    unsigned i;
+    const thermatt_confidence *c = &r.confidence;
+    opts.restarts = 200;
+    for (i = 0; i < 6; ++i) q[i] = q21[i] * (1.0 + dq[i]);
+    CHECK_STATUS(thermatt_set_orbit_kepler(ctx, k), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_set_arg_latitude(ctx, 81.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_set_sun_equinox(ctx, 0.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_set_sensors_preset(ctx, THERMATT_PRESET_CUBESAT6), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_push_fluxes(ctx, q, 6), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.01, 0.5, THERMATT_LOSS_LEAST_SQUARES, 0.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_solve(ctx, &opts), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_get_result(ctx, &r), THERMATT_STATUS_OK);
+    CHECK(c->assessed && c->weighted && c->has_bound);
+    CHECK(c->confident && c->doubt == (uint32_t)THERMATT_DOUBT_NONE && c->plausible_rivals == 0);
+    for (i = 0; i < 3; ++i) CHECK(c->sigma_deg[i] > 0.0 && c->sigma_deg[i] < 5.0);
+    CHECK(c->total_sigma_deg > 0.0 && c->condition >= 1.0 && c->weak_sigma_deg <= c->total_sigma_deg);
+    CHECK(fabs(c->weak_axis_body[0] * c->weak_axis_body[0] + c->weak_axis_body[1] * c->weak_axis_body[1] +
+               c->weak_axis_body[2] * c->weak_axis_body[2] - 1.0) < 1e-9);
+    CHECK(r.candidate_count >= 1 && c->likelihood_ratios[0] == 1.0);
+    for (i = 1; i < r.candidate_count; ++i) CHECK(c->likelihood_ratios[i] < 1e-3 && c->weighted_costs[i] > c->weighted_costs[0]);
+    quaternion_of(50.0, 50.0, 50.0, q_true);
+    /* The error must be inside 5 predicted sigma (the confident-wrong criterion). */
+    CHECK(rotation_deg(r.quaternion_wxyz, q_true) < 5.0 * c->total_sigma_deg);
+    printf("case 2.1 weighted: sigma (%.3f, %.3f, %.3f) deg, total %.3f deg, condition %.1f, J_w/dof %.2f, error %.3f deg\n",
+           c->sigma_deg[0], c->sigma_deg[1], c->sigma_deg[2], c->total_sigma_deg, c->condition, c->cost_per_dof,
+           rotation_deg(r.quaternion_wxyz, q_true));
+
+    /* The noise model understating the noise tenfold: the fit is flagged poor, never confident. */
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.001, 0.05, THERMATT_LOSS_LEAST_SQUARES, 0.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_solve(ctx, &opts), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_get_result(ctx, &r), THERMATT_STATUS_OK);
+    CHECK(!c->confident && c->doubt == (uint32_t)THERMATT_DOUBT_POOR_FIT && c->cost_per_dof > 4.0);
+
+    /* Huber runs and reports a weighted verdict. */
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.01, 0.5, THERMATT_LOSS_HUBER, 0.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_solve(ctx, &opts), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_get_result(ctx, &r), THERMATT_STATUS_OK);
+    CHECK(c->assessed && c->weighted && c->has_bound);
+
+    /* Back to the unweighted fit: sigma from the residual. */
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.0, 0.0, THERMATT_LOSS_LEAST_SQUARES, 0.0), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_solve(ctx, &opts), THERMATT_STATUS_OK);
+    CHECK_STATUS(thermatt_get_result(ctx, &r), THERMATT_STATUS_OK);
+    CHECK(c->assessed && !c->weighted && c->sigma_hat_w_m2 > 0.0);
+
+    /* Status paths of the setter. */
+    CHECK_STATUS(thermatt_set_noise_model(NULL, 0.01, 0.5, 0u, 0.0), THERMATT_STATUS_NULL_POINTER);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, -0.01, 0.5, 0u, 0.0), THERMATT_STATUS_OUT_OF_RANGE);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.01, 0.0, 0u, 0.0), THERMATT_STATUS_OUT_OF_RANGE);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.01, 0.5, 1u, -1.0), THERMATT_STATUS_OUT_OF_RANGE);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.0, 0.0, 2u, 0.0), THERMATT_STATUS_OUT_OF_RANGE);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, nan(""), 0.5, 0u, 0.0), THERMATT_STATUS_NON_FINITE);
+    CHECK_STATUS(thermatt_set_noise_model(ctx, 0.01, 0.5, 7u, 0.0), THERMATT_STATUS_UNKNOWN_VALUE);
 }
 
 static void status_paths(void) {
@@ -196,6 +265,7 @@ int main(int argc, char **argv) {
     replay("1.1", &case1, 0.0, 0.0, q11, 20.0, 70.0, 10.0, true);
     replay("2.1", &case2, 81.0, 0.0, q21, 50.0, 50.0, 50.0, true);
     replay("2.2", &case2, 147.0, 0.0, q22, 74.0, 27.0, 89.0, false);
+    weighted(&case2, q21);
     status_paths();
     printf("%d passed, %d failed\n", checks - failures, failures);
     return failures == 0 ? 0 : 1;

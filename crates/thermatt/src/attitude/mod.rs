@@ -27,7 +27,10 @@ pub use init::{initial_attitude, InitConfig, InitGeometry, Initial};
 pub use model::PlateModel;
 pub use noise::{Loss, NoiseModel};
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
-pub use restarts::{solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, MAX_CANDIDATES};
+pub use restarts::{
+    qualify, solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, IRLS_WEIGHT_TOLERANCE, MAX_CANDIDATES,
+    MAX_IRLS_PASSES,
+};
 
 use core::fmt;
 
@@ -55,6 +58,13 @@ pub enum AttitudeError {
     },
     /// A measured flux is NaN or infinite.
     NonFiniteFlux {
+        /// Sensor index.
+        sensor: usize,
+        /// The value (W/m²).
+        value_w_m2: f64,
+    },
+    /// A per-sensor flux noise σ is not finite and positive.
+    InvalidSigma {
         /// Sensor index.
         sensor: usize,
         /// The value (W/m²).
@@ -127,6 +137,9 @@ impl fmt::Display for AttitudeError {
             AttitudeError::NonFiniteFlux { sensor, value_w_m2 } => {
                 write!(f, "measured flux of sensor {sensor} is not finite ({value_w_m2} W/m²)")
             }
+            AttitudeError::InvalidSigma { sensor, value_w_m2 } => {
+                write!(f, "flux noise sigma of sensor {sensor} must be finite and > 0 ({value_w_m2} W/m²)")
+            }
             AttitudeError::NegativeFlux { sensor, value_w_m2 } => {
                 write!(f, "measured flux of sensor {sensor} is negative ({value_w_m2} W/m²)")
             }
@@ -159,3 +172,5 @@ impl fmt::Display for AttitudeError {
 mod tests;
 #[cfg(test)]
 mod tests_init;
+#[cfg(test)]
+mod tests_weighted;

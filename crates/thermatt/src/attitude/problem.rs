@@ -1,4 +1,11 @@
 //! The least-squares problem (3.5): J(ξ) = Σ_m (q_Σm(ξ) − q_m^exp)², ξ = (ϑ, ψ, γ).
+//!
+//! **Weighted form (issue 12).** [`Problem::with_noise`] (per-sensor σ_m) or [`Problem::with_noise_model`]
+//! (σ_m = δ·q_m + σ₀) whiten the problem: the residuals and the Jacobian rows that [`Problem::evaluate`] returns are
+//! divided by σ_m (and multiplied by √w_m, the robust-loss weight of the current IRLS pass, 1 otherwise), so that
+//! [`Evaluation::cost`] is J_w = Σ_m w_m z_m², z_m = (q_Σm − q_m^exp)/σ_m, and the descent runs unchanged on it.
+//! [`Evaluation::flux`] stays the modelled flux in W/m². A problem built with [`Problem::new`] is unweighted and
+//! evaluates exactly as before (no scaling is applied at all).
 
 use super::AttitudeError;
 use crate::frames::Attitude;
@@ -54,23 +61,39 @@ pub struct Evaluation<T> {
     pub count: usize,
     /// Modelled absorbed flux per sensor (W/m²).
     pub flux: [T; MAX_SENSORS],
-    /// Residual q_Σm − q_m^exp per sensor (W/m²).
+    /// Residual q_Σm − q_m^exp per sensor (W/m²); whitened, √w_m (q_Σm − q_m^exp)/σ_m (dimensionless), for a
+    /// weighted problem.
     pub residual: [T; MAX_SENSORS],
-    /// Jacobian rows ∂q_Σm/∂(ϑ, ψ, γ) (W/m² per rad).
+    /// Jacobian rows ∂q_Σm/∂(ϑ, ψ, γ) (W/m² per rad); whitened (× √w_m/σ_m, per rad) for a weighted problem.
     pub jacobian: [[T; 3]; MAX_SENSORS],
-    /// J (W²/m⁴).
+    /// J (W²/m⁴), or J_w (dimensionless) for a weighted problem: the sum of squared `residual`.
     pub cost: T,
-    /// ∇J = 2 Σ_m r_m ∂q_m/∂ξ (W²/m⁴ per rad).
+    /// ∇J = 2 Σ_m r_m ∂q_m/∂ξ (W²/m⁴ per rad), in the same (whitened) units as `cost`.
     pub gradient: Vector3<T>,
 }
 
 /// The problem: a flux model and the measured absorbed fluxes.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 pub struct Problem<'a, T, M> {
     model: &'a M,
     measured: [T; MAX_SENSORS],
     count: usize,
+    /// σ_m (W/m²) of a weighted problem; `None` for the unweighted functional (3.5).
+    sigma: Option<[T; MAX_SENSORS]>,
+    /// The IRLS weights w_m (1 unless a robust pass set them).
+    weight: [T; MAX_SENSORS],
+    /// √w_m / σ_m, the whitening factor of each residual and Jacobian row.
+    scale: [T; MAX_SENSORS],
 }
+
+// Manual impls: the model is held by reference, so the problem is `Copy` whatever `M` is.
+impl<T: Copy, M> Clone for Problem<'_, T, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T: Copy, M> Copy for Problem<'_, T, M> {}
 
 impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
     /// Builds the problem, validating the measurement.
@@ -112,7 +135,91 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
             *slot = q;
         }
         check_span(model, count)?;
-        Ok(Problem { model, measured, count })
+        Ok(Problem {
+            model,
+            measured,
+            count,
+            sigma: None,
+            weight: [T::one(); MAX_SENSORS],
+            scale: [T::one(); MAX_SENSORS],
+        })
+    }
+
+    /// The weighted problem: [`Problem::new`]'s checks, and per-sensor flux noise `sigma_w_m2` (W/m², one per
+    /// sensor, e.g. the inverse solver's σ_q combined with a [`super::NoiseModel`] by
+    /// [`super::NoiseModel::sigma_with`]). Residuals and Jacobian rows are divided by σ_m (see the module docs).
+    ///
+    /// Errors: those of [`Problem::new`]; a σ count that differs from the sensor count
+    /// ([`AttitudeError::MeasurementCount`]); a σ that is not finite and positive ([`AttitudeError::InvalidSigma`]).
+    pub fn with_noise(model: &'a M, measured_w_m2: &[T], sigma_w_m2: &[T]) -> Result<Self, AttitudeError> {
+        let mut p = Self::new(model, measured_w_m2)?;
+        if sigma_w_m2.len() != p.count {
+            return Err(AttitudeError::MeasurementCount {
+                measurements: sigma_w_m2.len(),
+                sensors: p.count,
+            });
+        }
+        let mut sigma = [T::one(); MAX_SENSORS];
+        for (index, ((slot, scale), &s)) in sigma.iter_mut().zip(p.scale.iter_mut()).zip(sigma_w_m2).enumerate() {
+            if !(s.is_finite() && s > T::zero()) {
+                return Err(AttitudeError::InvalidSigma {
+                    sensor: index,
+                    value_w_m2: to_f64(s),
+                });
+            }
+            *slot = s;
+            *scale = T::one() / s;
+        }
+        p.sigma = Some(sigma);
+        Ok(p)
+    }
+
+    /// The weighted problem with σ_m = δ·q_m + σ₀ from the measured fluxes ([`super::NoiseModel::sigma`]).
+    pub fn with_noise_model(
+        model: &'a M,
+        measured_w_m2: &[T],
+        noise: &super::NoiseModel<T>,
+    ) -> Result<Self, AttitudeError> {
+        Self::new(model, measured_w_m2)?.weighted_by(noise)
+    }
+
+    /// This problem weighted by a noise model (σ_m from its measured fluxes); an already weighted problem is
+    /// re-weighted.
+    pub fn weighted_by(&self, noise: &super::NoiseModel<T>) -> Result<Self, AttitudeError> {
+        let mut sigma = [T::one(); MAX_SENSORS];
+        for (slot, &q) in sigma.iter_mut().zip(self.measured()) {
+            *slot = noise.sigma(q);
+        }
+        Self::with_noise(self.model, self.measured(), sigma.get(..self.count).unwrap_or(&[]))
+    }
+
+    /// Whether the problem is weighted (built by [`Problem::with_noise`] or [`Problem::with_noise_model`]).
+    pub fn is_weighted(&self) -> bool {
+        self.sigma.is_some()
+    }
+
+    /// σ_m per sensor (W/m²) of a weighted problem.
+    pub fn sigmas(&self) -> Option<&[T]> {
+        self.sigma.as_ref().and_then(|s| s.get(..self.count))
+    }
+
+    /// The IRLS weights w_m of the current robust pass (all 1 unless set by [`Problem::reweighted`]).
+    pub fn weights(&self) -> &[T] {
+        self.weight.get(..self.count).unwrap_or(&[])
+    }
+
+    /// A copy with IRLS weights `weights` (one per sensor, each finite and ≥ 0; missing entries count as 1).
+    /// Only a weighted problem is reweighted; an unweighted one is returned unchanged.
+    pub fn reweighted(&self, weights: &[T]) -> Self {
+        let mut p = *self;
+        if let Some(sigma) = self.sigma.as_ref() {
+            for (m, (w, s)) in p.weight.iter_mut().zip(p.scale.iter_mut()).enumerate().take(self.count) {
+                let new = weights.get(m).copied().unwrap_or(T::one());
+                *w = if new.is_finite() && new >= T::zero() { new } else { T::one() };
+                *s = w.sqrt() / sigma.get(m).copied().unwrap_or(T::one());
+            }
+        }
+        p
     }
 
     /// The number of sensors.
@@ -156,12 +263,21 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
             let (Some(&q), Some(&meas), Some(row)) = (e.flux.get(m), self.measured.get(m), e.jacobian.get(m)) else {
                 break;
             };
-            let r = q - meas;
+            let mut r = q - meas;
+            let mut g = Vector3::new(row[0], row[1], row[2]);
+            if self.sigma.is_some() {
+                let s = self.scale.get(m).copied().unwrap_or(T::one());
+                r *= s;
+                g *= s;
+                if let Some(slot) = e.jacobian.get_mut(m) {
+                    *slot = [g.x, g.y, g.z];
+                }
+            }
             if let Some(slot) = e.residual.get_mut(m) {
                 *slot = r;
             }
             e.cost += r * r;
-            e.gradient += Vector3::new(row[0], row[1], row[2]) * (two * r);
+            e.gradient += g * (two * r);
         }
         if !(e.cost.is_finite() && e.gradient.iter().all(|g| g.is_finite())) {
             return Err(AttitudeError::NonFiniteModel {

@@ -7,11 +7,31 @@
 //! **Ambiguity.** The result is flagged `ambiguous` when a distinct candidate fits nearly as well as the best:
 //! J_alt ≤ `ambiguity_ratio` · J_best + `ambiguity_floor_w2_m4`. With the defaults (ratio 2, floor 1 W²/m⁴ per
 //! sensor) an alternative whose RMS residual is within √2 of the best, or within 1 W/m² RMS when the best fits
-//! exactly, is reported.
+//! exactly, is reported. With a noise model (a weighted fit, below) the flag is instead "a rival is plausible",
+//! Λ ≥ [`ConfidenceConfig::min_likelihood_ratio`].
+//!
+//! **Weighted and robust fit (issue 12).** With [`RestartConfig::noise`] set (or a problem built by
+//! [`Problem::with_noise`]) every descent minimises the whitened J_w = Σ_m z_m², z_m = (q_Σm − q_m^exp)/σ_m. With a
+//! robust [`RestartConfig::loss`] each distinct candidate is then refined by iteratively reweighted least squares:
+//! weights w_m = [`Loss::weight`]`(z_m)`, a descent from the candidate on Σ w_m z_m², repeated until the weights
+//! change by less than [`IRLS_WEIGHT_TOLERANCE`] or [`MAX_IRLS_PASSES`] passes; the candidate's J_w is then
+//! Σ ρ(z_m). The default (no noise model, least squares) is the unweighted functional (3.5), bit for bit.
+//!
+//! **Bound and verdict.** [`qualify`] (called by [`solve`]; [`solve_faithful`] leaves it to the caller so that the
+//! flash-constrained faithful build does not link the eigen-solver) puts the Cramér–Rao bound at the best attitude
+//! on [`Solution::bound`] and the [`Verdict`] from the candidates' likelihood ratios on [`Solution::verdict`]. The
+//! noise level behind both is the configured one for a weighted fit. For an **unweighted** fit it is estimated
+//! from the residual, σ̂² = J_best/(M − n) (n determined angles), floored at ε·Σq²/M; J_w,k = J_k/σ̂² then. Such a
+//! fit is consistent with its own noise by construction (J_w/dof = 1), so [`Doubt::PoorFit`] cannot catch a model
+//! error there, and with M − n = 3 degrees of freedom σ̂ is uncertain by a factor of about 2: the calibrated verdict
+//! is the weighted one.
 
+use super::confidence::{assess, ConfidenceConfig, Verdict};
 use super::descent::{descend, Descent, DescentConfig, StopReason};
+use super::information::{Bound, Information};
 use super::init::{initial_attitude, InitConfig};
-use super::problem::{FluxModel, Observability, Problem};
+use super::noise::{Loss, NoiseModel};
+use super::problem::{FluxModel, Observability, Problem, MAX_SENSORS};
 use super::AttitudeError;
 use crate::frames::Attitude;
 use nalgebra::{convert, RealField, UnitQuaternion};
@@ -19,6 +39,12 @@ use rand_core::RngCore;
 
 /// Capacity of the table of distinct minima.
 pub const MAX_CANDIDATES: usize = 8;
+
+/// The most IRLS passes (descents) per candidate of a robust fit.
+pub const MAX_IRLS_PASSES: usize = 6;
+
+/// IRLS stops when no weight changes by more than this between passes (weights are in (0, 1]).
+pub const IRLS_WEIGHT_TOLERANCE: f64 = 1e-3;
 
 /// Settings of the restart solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,11 +67,18 @@ pub struct RestartConfig<T> {
     pub policy: Policy,
     /// The initializer's settings (used by [`Policy::Smart`]).
     pub init: InitConfig<T>,
+    /// The flux-noise model of a weighted fit; `None` (the default) keeps the unweighted functional (3.5). It
+    /// weights an unweighted problem; a problem built by [`Problem::with_noise`] keeps its own σ_m.
+    pub noise: Option<NoiseModel<T>>,
+    /// The loss of the weighted fit ([`Loss::LeastSquares`] by default). A robust loss needs a weighted problem.
+    pub loss: Loss<T>,
+    /// The thresholds of the verdict ([`qualify`]).
+    pub confidence: ConfidenceConfig<T>,
 }
 
 impl<T: RealField + Copy> Default for RestartConfig<T> {
     /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, pruning at 100 × (J_best + floor) after
-    /// 10 iterations, default descent, the `Faithful` policy.
+    /// 10 iterations, default descent, the `Faithful` policy; unweighted least squares, default verdict thresholds.
     fn default() -> Self {
         RestartConfig {
             restarts: 1000,
@@ -56,6 +89,9 @@ impl<T: RealField + Copy> Default for RestartConfig<T> {
             descent: DescentConfig::default(),
             policy: Policy::Faithful,
             init: InitConfig::default(),
+            noise: None,
+            loss: Loss::LeastSquares,
+            confidence: ConfidenceConfig::default(),
         }
     }
 }
@@ -65,10 +101,14 @@ impl<T: RealField + Copy> Default for RestartConfig<T> {
 pub struct Candidate<T> {
     /// The attitude at the minimum.
     pub attitude: Attitude<T>,
-    /// J there (W²/m⁴).
+    /// J there (W²/m⁴, unweighted).
     pub cost: T,
     /// How many descents ended in this minimum.
     pub hits: usize,
+    /// J_w there: Σ ρ(z_m) of the weighted fit, or J/σ̂² for an unweighted one (see the module docs).
+    pub weighted_cost: T,
+    /// Λ = exp(−(J_w − J_w,best)/2) against the best candidate (1 for the best).
+    pub likelihood_ratio: T,
 }
 
 /// The result of a determination.
@@ -105,6 +145,20 @@ pub struct Solution<T> {
     /// [`Policy::Smart`]: the initializer was unavailable or its residual was poor, so
     /// [`RestartConfig::restarts`] random starts were run as well.
     pub fell_back: bool,
+    /// The fit was weighted (a noise model or per-sensor σ).
+    pub weighted: bool,
+    /// J_w at the best attitude (see [`Candidate::weighted_cost`]).
+    pub weighted_cost: T,
+    /// For an unweighted fit, the residual-based noise estimate σ̂ (W/m²) behind `weighted_cost`, the bound and
+    /// the verdict; `None` for a weighted fit, or when M − n = 0.
+    pub sigma_hat_w_m2: Option<T>,
+    /// IRLS passes run over all candidates (0 for least squares).
+    pub irls_passes: usize,
+    /// The Cramér–Rao bound at the best attitude ([`qualify`]); `None` when the information is singular, the
+    /// noise level is unknown (unweighted, M − n = 0), or [`qualify`] was not run.
+    pub bound: Option<Bound<T>>,
+    /// Confident or not, and why ([`qualify`]); before it runs, [`super::Doubt::NoBound`].
+    pub verdict: Verdict<T>,
 }
 
 impl<T: RealField + Copy> Solution<T> {
@@ -129,12 +183,19 @@ impl<T: RealField + Copy> Table<T> {
     }
 
     fn insert(&mut self, attitude: Attitude<T>, cost: T, merge: T) {
+        self.insert_hits(attitude, cost, merge, 1);
+    }
+
+    /// Inserts a minimum found by `hits` descents; `cost` is the descent's objective (J, or J_w when weighted),
+    /// kept in both cost fields until [`Run::finish`] separates them.
+    fn insert_hits(&mut self, attitude: Attitude<T>, cost: T, merge: T, hits: usize) {
         for c in self.slots.iter_mut().flatten() {
             if c.attitude.rotation_angle_to(&attitude) <= merge {
-                c.hits += 1;
+                c.hits += hits;
                 if cost < c.cost {
                     c.attitude = attitude;
                     c.cost = cost;
+                    c.weighted_cost = cost;
                 }
                 self.sort();
                 return;
@@ -143,7 +204,9 @@ impl<T: RealField + Copy> Table<T> {
         let new = Candidate {
             attitude,
             cost,
-            hits: 1,
+            hits,
+            weighted_cost: cost,
+            likelihood_ratio: T::one(),
         };
         if self.len < MAX_CANDIDATES {
             if let Some(slot) = self.slots.get_mut(self.len) {
@@ -223,6 +286,7 @@ struct Run<'p, 'a, T, M> {
     evaluations: usize,
     runs: usize,
     abandoned: usize,
+    irls_passes: usize,
 }
 
 impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
@@ -246,6 +310,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             evaluations: 0,
             runs: 0,
             abandoned: 0,
+            irls_passes: 0,
         };
         (run, yaw_free, observability)
     }
@@ -260,24 +325,83 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
 
     /// The solution: the best descent, the table of distinct minima and the ambiguity flag.
     fn finish(
-        self,
+        mut self,
         yaw_free: bool,
         observability: Observability,
         initialized: bool,
         fell_back: bool,
     ) -> Result<Solution<T>, AttitudeError> {
         let best = self.best.ok_or(AttitudeError::NoStarts)?;
-        let table = self.table;
-        let threshold = self.config.ambiguity_ratio * best.cost + self.floor;
-        let ambiguous = table
+        let mut table = self.table;
+        let weighted = self.problem.is_weighted();
+        let sensors = self.problem.sensor_count();
+        let determined = if yaw_free { 3 } else { 2 };
+        let mut sigma_hat = None;
+        let mut cost = best.cost;
+        if weighted {
+            // The objective was J_w (or Σρ after IRLS); the unweighted J in W²/m⁴ from one evaluation each.
+            for c in table.slots.iter_mut().flatten() {
+                let e = self.problem.evaluate(&c.attitude)?;
+                self.evaluations += 1;
+                c.cost = e
+                    .flux
+                    .iter()
+                    .zip(self.problem.measured())
+                    .fold(T::zero(), |a, (&q, &m)| a + (q - m) * (q - m));
+            }
+            if let Some(Some(first)) = table.slots.first() {
+                cost = first.cost;
+            }
+        } else if sensors > determined {
+            let mean_square = self.problem.measured().iter().fold(T::zero(), |a, &q| a + q * q)
+                / convert(sensors as f64);
+            let dof: T = convert((sensors - determined) as f64);
+            let s2 = (best.cost / dof).max(T::default_epsilon() * mean_square);
+            if s2 > T::zero() && s2.is_finite() {
+                sigma_hat = Some(s2.sqrt());
+                for c in table.slots.iter_mut().flatten() {
+                    c.weighted_cost = c.cost / s2;
+                }
+            }
+        }
+        let best_w = table
             .slots
-            .iter()
+            .first()
+            .copied()
             .flatten()
-            .filter(|c| c.attitude.rotation_angle_to(&best.attitude) > self.config.merge_angle_rad)
-            .any(|c| c.cost <= threshold);
+            .map_or(best.cost, |c| c.weighted_cost);
+        let half: T = convert(0.5);
+        for c in table.slots.iter_mut().flatten() {
+            let d = (c.weighted_cost - best_w).max(T::zero());
+            c.likelihood_ratio = if d.is_finite() { (-d * half).exp() } else { T::zero() };
+        }
+        let distinct = |c: &&Candidate<T>| c.attitude.rotation_angle_to(&best.attitude) > self.config.merge_angle_rad;
+        let ambiguous = if weighted {
+            let min = self.config.confidence.min_likelihood_ratio;
+            table
+                .slots
+                .iter()
+                .flatten()
+                .filter(distinct)
+                .any(|c| c.likelihood_ratio >= min)
+        } else {
+            let threshold = self.config.ambiguity_ratio * best.cost + self.floor;
+            table.slots.iter().flatten().filter(distinct).any(|c| c.cost <= threshold)
+        };
+        let mut costs = [T::zero(); MAX_CANDIDATES];
+        for (slot, c) in costs.iter_mut().zip(table.slots.iter().flatten()) {
+            *slot = c.weighted_cost;
+        }
+        let verdict = assess(
+            costs.get(..table.len).unwrap_or(&[]),
+            sensors,
+            determined,
+            None,
+            &self.config.confidence,
+        );
         Ok(Solution {
             attitude: best.attitude,
-            cost: best.cost,
+            cost,
             quaternion: best.attitude.quaternion(),
             best_descent: best,
             iterations: self.iterations,
@@ -291,7 +415,79 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             observability,
             initialized,
             fell_back,
+            weighted,
+            weighted_cost: best_w,
+            sigma_hat_w_m2: sigma_hat,
+            irls_passes: self.irls_passes,
+            bound: None,
+            verdict,
         })
+    }
+
+    /// The robust refinement: IRLS from each candidate (see the module docs), then a new table of the refined
+    /// minima (merged again within the merge angle), with Σρ(z) as their J_w. Least squares returns at once.
+    fn refine_robust(&mut self) -> Result<(), AttitudeError> {
+        let loss = self.config.loss;
+        if loss == Loss::LeastSquares {
+            return Ok(());
+        }
+        let old = self.table.slots;
+        let mut table = Table::new();
+        let mut best: Option<Descent<T>> = None;
+        let tol: T = convert(IRLS_WEIGHT_TOLERANCE);
+        for c in old.iter().flatten() {
+            let mut attitude = c.attitude;
+            let mut weights = [T::one(); MAX_SENSORS];
+            let mut last: Option<Descent<T>> = None;
+            for pass in 0..MAX_IRLS_PASSES {
+                let e = self.problem.evaluate(&attitude)?;
+                self.evaluations += 1;
+                let mut next = [T::one(); MAX_SENSORS];
+                let mut change = T::zero();
+                for ((n, w), &z) in next.iter_mut().zip(weights.iter()).zip(e.residual.iter()).take(e.count) {
+                    *n = loss.weight(z);
+                    change = change.max((*n - *w).abs());
+                }
+                if pass > 0 && change <= tol {
+                    break;
+                }
+                weights = next;
+                let p = self.problem.reweighted(&weights);
+                let d = descend(&p, &attitude, &self.descent)?;
+                self.iterations += d.iterations;
+                self.evaluations += d.evaluations;
+                self.irls_passes += 1;
+                attitude = d.attitude;
+                last = Some(d);
+            }
+            let e = self.problem.evaluate(&attitude)?;
+            self.evaluations += 1;
+            let rho = e
+                .residual
+                .iter()
+                .take(e.count)
+                .fold(T::zero(), |a, &z| a + loss.rho(z));
+            if !rho.is_finite() {
+                continue;
+            }
+            table.insert_hits(attitude, rho, self.config.merge_angle_rad, c.hits);
+            if best.is_none_or(|b| rho < b.cost) {
+                let template = last.or(self.best);
+                if let Some(t) = template {
+                    best = Some(Descent {
+                        attitude,
+                        cost: rho,
+                        gradient_norm: e.gradient.norm(),
+                        ..t
+                    });
+                }
+            }
+        }
+        if best.is_some() {
+            self.table = table;
+            self.best = best;
+        }
+        Ok(())
     }
 }
 
@@ -383,6 +579,8 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     extra_starts: &[Attitude<T>],
     rng: &mut R,
 ) -> Result<Solution<T>, AttitudeError> {
+    let prepared = prepare(problem, config)?;
+    let problem = &prepared;
     let (mut run, yaw_free, observability) = Run::start(problem, config);
     let mut fell_back = false;
     let mut initialized = false;
@@ -410,7 +608,10 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
             }
         }
     }
-    run.finish(yaw_free, observability, initialized, fell_back)
+    run.refine_robust()?;
+    let mut solution = run.finish(yaw_free, observability, initialized, fell_back)?;
+    qualify(problem, config, &mut solution)?;
+    Ok(solution)
 }
 
 /// [`solve`] with [`Policy::Faithful`] whatever `config.policy` says, and without the initializer's code: for
@@ -421,9 +622,91 @@ pub fn solve_faithful<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     extra_starts: &[Attitude<T>],
     rng: &mut R,
 ) -> Result<Solution<T>, AttitudeError> {
-    let (mut run, yaw_free, observability) = Run::start(problem, config);
+    let prepared = prepare(problem, config)?;
+    let (mut run, yaw_free, observability) = Run::start(&prepared, config);
     run.faithful(extra_starts, rng)?;
+    run.refine_robust()?;
     run.finish(yaw_free, observability, false, false)
+}
+
+/// The problem a configuration solves: weighted by [`RestartConfig::noise`] unless it is weighted already.
+///
+/// Errors: an invalid loss, verdict threshold or noise model, or a robust loss on an unweighted problem.
+fn prepare<'a, T: RealField + Copy, M: FluxModel<T>>(
+    problem: &Problem<'a, T, M>,
+    config: &RestartConfig<T>,
+) -> Result<Problem<'a, T, M>, AttitudeError> {
+    config.loss.validate()?;
+    config.confidence.validate()?;
+    let prepared = match config.noise {
+        Some(noise) if !problem.is_weighted() => {
+            // Re-check the model's parameters: the fields are public.
+            NoiseModel::new(noise.relative, noise.floor_w_m2)?;
+            problem.weighted_by(&noise)?
+        }
+        _ => *problem,
+    };
+    if config.loss != Loss::LeastSquares && !prepared.is_weighted() {
+        let value = match config.loss {
+            Loss::Huber { k } => super::problem::to_f64(k),
+            Loss::Cauchy { c } => super::problem::to_f64(c),
+            Loss::LeastSquares => 0.0,
+        };
+        return Err(AttitudeError::InvalidParameter {
+            what: "a robust loss needs a weighted fit (RestartConfig::noise or Problem::with_noise)",
+            value,
+        });
+    }
+    Ok(prepared)
+}
+
+/// Puts the Cramér–Rao bound at the best attitude on `solution.bound` and the verdict on `solution.verdict`.
+///
+/// The information is F = Σ_m w_m j_mᵀ j_m / σ_m² from the Jacobian at the best attitude, with σ_m the configured
+/// noise (weighted fit; w_m the robust weights at the best) or σ̂ ([`Solution::sigma_hat_w_m2`], unweighted). A
+/// singular or non-finite information leaves `bound` at `None` (never NaN), and the verdict then says
+/// [`super::Doubt::NoBound`]. [`solve`] calls this; after [`solve_faithful`] call it with the same problem and
+/// configuration. Errors: the configuration's (as [`solve`]), or the model failing at the best attitude.
+pub fn qualify<T: RealField + Copy, M: FluxModel<T>>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    solution: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
+    let p = prepare(problem, config)?;
+    let e = p.evaluate(&solution.attitude)?;
+    solution.evaluations += 1;
+    let mut info = Information::new();
+    let mut ok = true;
+    let inv_var = solution.sigma_hat_w_m2.map(|s| T::one() / (s * s));
+    for (&row, &z) in e.jacobian.iter().zip(e.residual.iter()).take(e.count) {
+        let weight = match (p.is_weighted(), inv_var) {
+            (true, _) => config.loss.weight(z),
+            (false, Some(w)) => w,
+            (false, None) => {
+                ok = false;
+                break;
+            }
+        };
+        ok &= info.add_weighted_row(row, weight).is_ok();
+    }
+    solution.bound = if ok {
+        info.bound(&solution.attitude, solution.determined).ok()
+    } else {
+        None
+    };
+    let mut costs = [T::zero(); MAX_CANDIDATES];
+    for (slot, c) in costs.iter_mut().zip(solution.candidates()) {
+        *slot = c.weighted_cost;
+    }
+    let determined = solution.determined.iter().filter(|&&d| d).count();
+    solution.verdict = assess(
+        costs.get(..solution.candidate_count).unwrap_or(&[]),
+        p.sensor_count(),
+        determined,
+        solution.bound.as_ref(),
+        &config.confidence,
+    );
+    Ok(())
 }
 
 /// Returns `true` if the descent converged by one of the two stopping rules (3.79)/(3.80).

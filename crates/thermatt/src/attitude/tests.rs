@@ -11,16 +11,16 @@ use nalgebra::{RealField, Vector3};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-struct TwoVector<T: RealField + Copy> {
-    normals: [Vector3<T>; 6],
-    count: usize,
-    sun: Vector3<T>,
-    nadir: Vector3<T>,
-    yaw_observable: bool,
+pub(super) struct TwoVector<T: RealField + Copy> {
+    pub(super) normals: [Vector3<T>; 6],
+    pub(super) count: usize,
+    pub(super) sun: Vector3<T>,
+    pub(super) nadir: Vector3<T>,
+    pub(super) yaw_observable: bool,
 }
 
 impl<T: RealField + Copy> TwoVector<T> {
-    fn cube() -> Self {
+    pub(super) fn cube() -> Self {
         let o = T::zero();
         let l = T::one();
         TwoVector {
@@ -78,7 +78,7 @@ impl<T: RealField + Copy> FluxModel<T> for TwoVector<T> {
     }
 }
 
-fn measure<T: RealField + Copy>(model: &TwoVector<T>, truth: &Attitude<T>) -> [T; 6] {
+pub(super) fn measure<T: RealField + Copy>(model: &TwoVector<T>, truth: &Attitude<T>) -> [T; 6] {
     let mut q = [T::zero(); 6];
     let mut j = [[T::zero(); 3]; 6];
     model.evaluate(truth, &mut q, &mut j).unwrap();
