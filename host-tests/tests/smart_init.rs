@@ -118,6 +118,9 @@ fn cli_solve_with_policy_smart() {
         faithful_steps: false,
         policy: policy.into(),
         smart_restarts: 2,
+        sigma_rel: None,
+        sigma_floor: None,
+        loss: "ls".into(),
     };
     let smart = report(&scenario, &args("smart")).unwrap();
     assert_eq!(smart.policy, "smart");

@@ -57,6 +57,8 @@ pub struct Settings {
     pub confidence: ConfidenceConfig<f64>,
     /// Folder of the reference cases.
     pub cases_dir: std::path::PathBuf,
+    /// Random descents a weighted fit tops up to; `None` for the library's default.
+    pub confidence_restarts: Option<usize>,
 }
 
 /// One weighted determination.
@@ -210,7 +212,7 @@ fn score(
         .filter(|c| c.attitude.rotation_angle_to(&sol.attitude) > 1f64.to_radians())
         .map(|c| c.likelihood_ratio)
         .fold(0.0, f64::max);
-    let wrong = rot > WRONG_DEG || !(rot <= WRONG_SIGMAS * total);
+    let wrong = rot > WRONG_DEG || !total.is_finite() || rot > WRONG_SIGMAS * total;
     let (be, ba) = match baseline {
         Some(b) => (angle_errors(&b.attitude, &scene.truth, b.determined[1]).1, b.ambiguous),
         None => (f64::NAN, false),
@@ -265,14 +267,21 @@ fn one(scene: &Scene, level: usize, d: usize, s: &Settings) -> Result<Vec<ConfRu
     }
     let model = PlateModel::new(&scene.ctx, &plates);
     let problem = Problem::new(&model, &measured).map_err(|e| CommandError(e.to_string()))?;
+    let defaults = RestartConfig::<f64>::default();
     let base = RestartConfig {
         restarts: s.restarts,
         confidence: s.confidence,
-        ..RestartConfig::default()
+        confidence_restarts: s.confidence_restarts.unwrap_or(defaults.confidence_restarts),
+        ..defaults
     };
     let err = |e: thermatt::attitude::AttitudeError| CommandError(format!("{}: {e}", scene.name));
-    let baseline = solve(&problem, &base, &[], &mut stream(s.seed, &[path[0], path[1], path[2], path[3], 1]))
-        .map_err(err)?;
+    let baseline = solve(
+        &problem,
+        &base,
+        &[],
+        &mut stream(s.seed, &[path[0], path[1], path[2], path[3], 1]),
+    )
+    .map_err(err)?;
     let nm = NoiseModel::new((noise * s.sigma_scale).max(0.0), s.sigma_floor).map_err(err)?;
     let losses: Vec<Loss<f64>> = if s.disturb.is_some() {
         vec![Loss::LeastSquares, Loss::huber(), Loss::cauchy()]
@@ -287,8 +296,13 @@ fn one(scene: &Scene, level: usize, d: usize, s: &Settings) -> Result<Vec<ConfRu
             ..base
         };
         // The same restart stream as the baseline: the two differ only by the weighting.
-        let sol = solve(&problem, &cfg, &[], &mut stream(s.seed, &[path[0], path[1], path[2], path[3], 1]))
-            .map_err(err)?;
+        let sol = solve(
+            &problem,
+            &cfg,
+            &[],
+            &mut stream(s.seed, &[path[0], path[1], path[2], path[3], 1]),
+        )
+        .map_err(err)?;
         out.push(score(scene, noise, d, &sol, Some(&baseline), loss_name(&loss)));
     }
     Ok(out)
@@ -341,7 +355,7 @@ fn scenes(s: &Settings) -> Result<Vec<Scene>, CommandError> {
 }
 
 /// Runs the campaign (parallel over snapshots).
-pub fn campaign(s: &Settings, progress: &indicatif::ProgressBar) -> Result<Vec<ConfRun>, CommandError> {
+pub fn campaign(s: &Settings, progress: Option<&indicatif::ProgressBar>) -> Result<Vec<ConfRun>, CommandError> {
     if s.restarts == 0 {
         return Err(CommandError("--restarts must be at least 1".into()));
     }
@@ -355,13 +369,17 @@ pub fn campaign(s: &Settings, progress: &indicatif::ProgressBar) -> Result<Vec<C
         .enumerate()
         .flat_map(|(i, x)| (0..s.noise.len()).flat_map(move |l| (0..x.draws).map(move |d| (i, l, d))))
         .collect();
-    progress.set_length(jobs.len() as u64);
+    if let Some(p) = progress {
+        p.set_length(jobs.len() as u64);
+    }
     let runs: Result<Vec<Vec<ConfRun>>, CommandError> = jobs
         .par_iter()
         .map(|&(i, l, d)| {
             let scene = sc.get(i).ok_or_else(|| CommandError(format!("scene {i} missing")))?;
             let r = one(scene, l, d, s);
-            progress.inc(1);
+            if let Some(p) = progress {
+                p.inc(1);
+            }
             r
         })
         .collect();
@@ -566,7 +584,7 @@ pub fn run(s: &Settings, out: &Path, stem: &str, progress: bool) -> Result<Strin
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let runs = campaign(s, &bar)?;
+    let runs = campaign(s, Some(&bar))?;
     bar.finish_and_clear();
     let sums = summarise(&runs, &s.noise);
     let md = markdown(s, &sums);

@@ -4,7 +4,9 @@ use crate::status::thermatt_status as S;
 use crate::types::*;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use thermatt::attitude::{self, AttitudeError, Doubt, Loss, NoiseModel, PlateModel, Problem, RestartConfig, StopReason};
+use thermatt::attitude::{
+    self, AttitudeError, Doubt, Loss, NoiseModel, PlateModel, Problem, RestartConfig, StopReason,
+};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::flux::{AlbedoModel, EpochContext, FluxEnvironment, FluxError, Plate};
 
@@ -109,7 +111,13 @@ impl Context {
     /// Errors: `NON_FINITE` for NaN/infinite numbers; `OUT_OF_RANGE` for a negative relative part, a floor ≤ 0
     /// (unless both are 0), a negative loss parameter, or a robust loss without a noise model; `UNKNOWN_VALUE` for
     /// an unknown loss kind.
-    pub fn set_noise_model(&mut self, relative: f64, floor_w_m2: f64, loss_kind: u32, loss_param: f64) -> Result<(), S> {
+    pub fn set_noise_model(
+        &mut self,
+        relative: f64,
+        floor_w_m2: f64,
+        loss_kind: u32,
+        loss_param: f64,
+    ) -> Result<(), S> {
         finite(&[relative, floor_w_m2, loss_param])?;
         if loss_param < 0.0 {
             return Err(S::OutOfRange);

@@ -6,6 +6,10 @@
 //! * cold `Faithful` (1000 random restarts) against cold `Smart` (closed-form initializer, refinement, k = 0 and
 //!   k = 8 random restarts) side by side in one group, f64 and f32; the ratio of the medians is the speed-up
 //!   (issue 10). The evaluations per solve are printed before the group runs.
+//! * issue 12: the unweighted solve against the weighted one (noise model 3 % + 0.5 W/m², least squares and
+//!   Huber), 1000 restarts each, side by side in one group, f64 and f32, on case 2.1's fluxes with a fixed ±3 %
+//!   perturbation; the ratio of the medians is the cost of weighting, the bound and the verdict (both paths
+//!   compute the bound and verdict; the weighted one adds one evaluation per candidate, and Huber its IRLS passes).
 //!
 //! Run: `cargo bench -p thermatt --bench attitude`.
 
@@ -14,7 +18,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::attitude::restarts::random_start;
-use thermatt::attitude::{descend, solve, DescentConfig, PlateModel, Policy, Problem, RestartConfig};
+use thermatt::attitude::{descend, solve, DescentConfig, Loss, NoiseModel, PlateModel, Policy, Problem, RestartConfig};
 use thermatt::flux::{absorbed, cubesat6, EpochContext, FluxEnvironment, FluxSample, Plate};
 use thermatt::frames::{equatorial_to_orbital, Attitude};
 use thermatt::nalgebra::{convert, RealField, Vector3};
@@ -119,7 +123,54 @@ fn bench_policies<T: RealField + Copy>(c: &mut Criterion, precision: &str) {
     group.finish();
 }
 
+fn bench_weighted<T: RealField + Copy>(c: &mut Criterion, precision: &str) {
+    let s = setup::<T>();
+    let perturb = [0.03, -0.03, 0.015, -0.015, 0.03, -0.03];
+    let measured: [T; 6] = core::array::from_fn(|m| s.measured[m] * convert(1.0 + perturb[m]));
+    let model = PlateModel::new(&s.ctx, &s.plates);
+    let problem = Problem::new(&model, &measured).unwrap();
+    let noise = NoiseModel::new(convert(0.03), convert(0.5)).unwrap();
+    let configs = [
+        ("unweighted", RestartConfig::<T>::default()),
+        (
+            "weighted LS",
+            RestartConfig::<T> {
+                noise: Some(noise),
+                ..RestartConfig::default()
+            },
+        ),
+        (
+            "weighted Huber",
+            RestartConfig::<T> {
+                noise: Some(noise),
+                loss: Loss::huber(),
+                ..RestartConfig::default()
+            },
+        ),
+    ];
+    for (name, cfg) in &configs {
+        let sol = solve(&problem, cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
+        eprintln!(
+            "{name}, {precision}: {} evaluations, {} descents, {} IRLS passes, confident {}",
+            sol.evaluations, sol.restarts, sol.irls_passes, sol.verdict.confident
+        );
+    }
+    let mut group = c.benchmark_group(format!("weighted vs unweighted, 1000 restarts, {precision}"));
+    group.sample_size(20);
+    for (name, cfg) in &configs {
+        group.bench_function(*name, |b| {
+            b.iter(|| {
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+                black_box(solve(black_box(&problem), cfg, &[], &mut rng).unwrap())
+            })
+        });
+    }
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
+    bench_weighted::<f64>(c, "f64");
+    bench_weighted::<f32>(c, "f32");
     bench_policies::<f64>(c, "f64");
     bench_policies::<f32>(c, "f32");
     bench_solve::<f64>(c, "1000 restarts, f64, pruned", true);

@@ -84,6 +84,9 @@ pub struct MonteCarloArgs {
     /// `--confidence`: largest predicted total 1σ (deg) (default: the library's).
     #[arg(long)]
     pub max_sigma_deg: Option<f64>,
+    /// `--confidence`: random descents a weighted fit tops up to (default: the library's, 100).
+    #[arg(long)]
+    pub confidence_restarts: Option<usize>,
     /// `--confidence`: file stem of the outputs.
     #[arg(long, default_value = "confidence")]
     pub stem: String,
@@ -459,6 +462,7 @@ pub fn run(args: &MonteCarloArgs) -> Result<(), CommandError> {
             disturb: args.disturb,
             confidence,
             cases_dir: args.cases.clone(),
+            confidence_restarts: args.confidence_restarts,
         };
         let md = pool.install(|| crate::confidence_mc::run(&settings, &args.out, &args.stem, !args.no_progress))?;
         print!("{md}");

@@ -1,5 +1,10 @@
 //! `thermatt solve FILE [--json] [--restarts N] [--seed S] [--noise-rel X] [--policy faithful|smart]
-//! [--smart-restarts K]`: attitude from measured fluxes.
+//! [--smart-restarts K] [--sigma-rel D --sigma-floor S0] [--loss ls|huber|cauchy]`: attitude from measured fluxes.
+//!
+//! `--sigma-rel`/`--sigma-floor` give the estimator's noise model σ_m = D·q_m + S0 (W/m²) for the weighted fit
+//! (issue 12); `--noise-rel` stays the simulated measurement noise. Without them the fit is unweighted and the
+//! bound and verdict use σ̂ from the residual. The report adds the per-angle 1σ, the condition number, the weakly
+//! observed body axis, the verdict and each candidate's J_w and likelihood ratio Λ.
 //!
 //! `--policy faithful` (the default) is the dissertation's random restarts; `--policy smart` starts from the
 //! closed-form initializer (`thermatt::attitude::init`), adds K random restarts, and falls back to `--restarts N`
@@ -16,7 +21,7 @@ use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use std::path::PathBuf;
-use thermatt::attitude::{solve, DescentConfig, PlateModel, Policy, Problem, RestartConfig};
+use thermatt::attitude::{solve, DescentConfig, Loss, NoiseModel, PlateModel, Policy, Problem, RestartConfig};
 use thermatt::flux::{self, AlbedoModel, FluxSample};
 use thermatt::frames::Attitude;
 use thermatt::nalgebra::{convert, RealField};
@@ -54,6 +59,49 @@ pub struct SolveArgs {
     /// Random restarts after the initializer with `--policy smart` (k).
     #[arg(long, default_value_t = 0)]
     pub smart_restarts: usize,
+    /// The estimator's relative flux noise δ for the weighted fit (0.03 = 3 %); needs `--sigma-floor` > 0 when 0.
+    #[arg(long)]
+    pub sigma_rel: Option<f64>,
+    /// The estimator's flux-noise floor σ₀ (W/m²) for the weighted fit (default 0.5 when only `--sigma-rel` is
+    /// given).
+    #[arg(long)]
+    pub sigma_floor: Option<f64>,
+    /// The loss of the weighted fit: `ls`, `huber` (k = 1.345) or `cauchy` (c = 2.385); robust ones need
+    /// `--sigma-rel`/`--sigma-floor`.
+    #[arg(long, default_value = "ls", value_parser = ["ls", "huber", "cauchy"])]
+    pub loss: String,
+}
+
+/// The information bound at the solution.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundReport {
+    /// Predicted 1σ of pitch, yaw, roll (deg); `None` for yaw held in shadow.
+    pub sigma_deg: [Option<f64>; 3],
+    /// Predicted RMS total rotation error (deg).
+    pub total_sigma_deg: f64,
+    /// Condition number of the Fisher information.
+    pub condition: f64,
+    /// The weakly observed body axis (unit, sign arbitrary).
+    pub weak_axis_body: [f64; 3],
+    /// 1σ about the weak axis (deg).
+    pub weak_sigma_deg: f64,
+}
+
+/// The verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerdictReport {
+    /// Confident.
+    pub confident: bool,
+    /// Why not: `none`, `no-bound`, `poor-fit`, `rival`, `imprecise`.
+    pub doubt: String,
+    /// Plausible rivals.
+    pub plausible_rivals: usize,
+    /// J_w per degree of freedom of the best.
+    pub cost_per_dof: f64,
+    /// The fit was weighted by a noise model.
+    pub weighted: bool,
+    /// σ̂ (W/m²) of an unweighted fit.
+    pub sigma_hat_w_m2: Option<f64>,
 }
 
 /// One distinct local minimum.
@@ -71,6 +119,10 @@ pub struct CandidateReport {
     pub hits: usize,
     /// Rotation angle from the best solution (deg).
     pub from_best_deg: f64,
+    /// J_w (dimensionless).
+    pub weighted_cost: f64,
+    /// Likelihood ratio Λ against the best.
+    pub likelihood_ratio: f64,
 }
 
 /// The solve report (also the JSON schema).
@@ -116,6 +168,33 @@ pub struct SolveReport {
     pub error_deg: Option<f64>,
     /// The precision used.
     pub precision: String,
+    /// The Cramér–Rao bound (`None` when the information is singular or σ is unknown).
+    pub bound: Option<BoundReport>,
+    /// The verdict.
+    pub verdict: VerdictReport,
+}
+
+/// The noise model and loss from the flags.
+fn noise_and_loss<T: RealField + Copy>(args: &SolveArgs) -> Result<(Option<NoiseModel<T>>, Loss<T>), CommandError> {
+    let noise = match (args.sigma_rel, args.sigma_floor) {
+        (None, None) => None,
+        (rel, floor) => Some(
+            NoiseModel::new(convert(rel.unwrap_or(0.0)), convert(floor.unwrap_or(0.5)))
+                .map_err(|e| CommandError(format!("--sigma-rel/--sigma-floor: {e}")))?,
+        ),
+    };
+    let loss = match args.loss.as_str() {
+        "huber" => Loss::huber(),
+        "cauchy" => Loss::cauchy(),
+        _ => Loss::LeastSquares,
+    };
+    if noise.is_none() && loss != Loss::LeastSquares {
+        return Err(CommandError(format!(
+            "--loss {} needs a noise model (--sigma-rel and/or --sigma-floor)",
+            args.loss
+        )));
+    }
+    Ok((noise, loss))
 }
 
 fn f<T: RealField + Copy>(x: T) -> f64 {
@@ -158,8 +237,11 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
     }
     let model = PlateModel::new(&ctx, &plates);
     let problem = Problem::new(&model, &measured).map_err(|e| CommandError(e.to_string()))?;
+    let (noise, loss) = noise_and_loss::<T>(args)?;
     let cfg = RestartConfig {
         restarts: args.restarts,
+        noise,
+        loss,
         descent: DescentConfig {
             faithful_steps: args.faithful_steps,
             ..DescentConfig::default()
@@ -219,11 +301,28 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
                     cost: f(c.cost),
                     hits: c.hits,
                     from_best_deg: f(c.attitude.rotation_angle_to(&sol.attitude)).to_degrees(),
+                    weighted_cost: f(c.weighted_cost),
+                    likelihood_ratio: f(c.likelihood_ratio),
                 }
             })
             .collect(),
         error_deg,
         precision: args.precision.clone(),
+        bound: sol.bound.as_ref().map(|b| BoundReport {
+            sigma_deg: b.sigma_rad.map(|s| s.map(|x| f(x).to_degrees())),
+            total_sigma_deg: f(b.total_sigma_rad).to_degrees(),
+            condition: f(b.condition),
+            weak_axis_body: [f(b.weak_axis_body.x), f(b.weak_axis_body.y), f(b.weak_axis_body.z)],
+            weak_sigma_deg: f(b.weak_sigma_rad).to_degrees(),
+        }),
+        verdict: VerdictReport {
+            confident: sol.verdict.confident,
+            doubt: crate::confidence_mc::doubt_name(sol.verdict.doubt).to_string(),
+            plausible_rivals: sol.verdict.plausible_rivals,
+            cost_per_dof: f(sol.verdict.cost_per_dof),
+            weighted: sol.weighted,
+            sigma_hat_w_m2: sol.sigma_hat_w_m2.map(f),
+        },
     })
 }
 
@@ -278,6 +377,33 @@ pub fn run(args: &SolveArgs) -> Result<(), CommandError> {
     if let Some(e) = r.error_deg {
         println!("error      {e:.6}° from [attitude]");
     }
+    if let Some(b) = &r.bound {
+        let s = |x: Option<f64>| x.map_or_else(|| "—".to_string(), |v| format!("{v:.4}°"));
+        println!(
+            "1σ (CRB)   pitch {}  yaw {}  roll {}  total {:.4}°, condition {:.1}",
+            s(b.sigma_deg[0]),
+            s(b.sigma_deg[1]),
+            s(b.sigma_deg[2]),
+            b.total_sigma_deg,
+            b.condition
+        );
+        println!(
+            "weak axis  body ({:+.3}, {:+.3}, {:+.3}), 1σ {:.4}° about it",
+            b.weak_axis_body[0], b.weak_axis_body[1], b.weak_axis_body[2], b.weak_sigma_deg
+        );
+    } else {
+        println!("1σ (CRB)   not available (singular information or unknown noise)");
+    }
+    let v = &r.verdict;
+    println!(
+        "verdict    {}{}, J_w/dof {:.3}, {} fit{}",
+        if v.confident { "CONFIDENT" } else { "NOT CONFIDENT: " },
+        if v.confident { "" } else { v.doubt.as_str() },
+        v.cost_per_dof,
+        if v.weighted { "weighted" } else { "unweighted" },
+        v.sigma_hat_w_m2
+            .map_or_else(String::new, |s| format!(" (σ̂ = {s:.4} W/m² from the residual)"))
+    );
     if r.ambiguous {
         println!("AMBIGUOUS: another distinct minimum fits nearly as well; see the candidates");
     }
@@ -287,8 +413,8 @@ pub fn run(args: &SolveArgs) -> Result<(), CommandError> {
     println!("candidates (distinct minima, best first):");
     for c in &r.candidates {
         println!(
-            "  ({:+9.4}, {:+9.4}, {:+9.4})°  J {:.4e}  {} hits  {:.2}° from best",
-            c.pitch_deg, c.yaw_deg, c.roll_deg, c.cost, c.hits, c.from_best_deg
+            "  ({:+9.4}, {:+9.4}, {:+9.4})°  J {:.4e}  J_w {:.4e}  Λ {:.3e}  {} hits  {:.2}° from best",
+            c.pitch_deg, c.yaw_deg, c.roll_deg, c.cost, c.weighted_cost, c.likelihood_ratio, c.hits, c.from_best_deg
         );
     }
     Ok(())

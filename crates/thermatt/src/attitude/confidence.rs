@@ -30,10 +30,17 @@ pub struct ConfidenceConfig<T> {
 }
 
 impl<T: RealField + Copy> Default for ConfidenceConfig<T> {
-    /// Λ ≥ 10⁻³ (ΔJ_w ≤ 13.8) is plausible; J_w/dof ≤ 4; total 1σ ≤ 5°.
+    /// Λ ≥ 10⁻² (ΔJ_w ≤ 9.2) is plausible; J_w/dof ≤ 4; total 1σ ≤ 5°.
+    ///
+    /// Calibrated by `thermatt montecarlo --confidence` (docs/ACCURACY.md, "Weighted fit, information bound and
+    /// confidence"): over 2360 weighted snapshots at 0.5–5 % noise every result more than 20° or 5σ off had a
+    /// rival with Λ ≥ 0.17, so 10⁻² leaves a factor 17 (ΔJ_w margin 5.7) below the smallest. J_w/dof ≤ 4 rejects a
+    /// correct model with probability P(χ²₃ > 12) = 0.7 % (six sensors, three angles) and catches a noise model
+    /// that understates the noise by half or more. 5° total 1σ is the precision below which an answer is worth
+    /// calling confident against the dissertation's 1–8° accuracy.
     fn default() -> Self {
         ConfidenceConfig {
-            min_likelihood_ratio: convert(1e-3),
+            min_likelihood_ratio: convert(1e-2),
             max_cost_per_dof: convert(4.0),
             max_sigma_rad: convert(5.0_f64.to_radians()),
         }

@@ -138,7 +138,10 @@ impl fmt::Display for AttitudeError {
                 write!(f, "measured flux of sensor {sensor} is not finite ({value_w_m2} W/m²)")
             }
             AttitudeError::InvalidSigma { sensor, value_w_m2 } => {
-                write!(f, "flux noise sigma of sensor {sensor} must be finite and > 0 ({value_w_m2} W/m²)")
+                write!(
+                    f,
+                    "flux noise sigma of sensor {sensor} must be finite and > 0 ({value_w_m2} W/m²)"
+                )
             }
             AttitudeError::NegativeFlux { sensor, value_w_m2 } => {
                 write!(f, "measured flux of sensor {sensor} is negative ({value_w_m2} W/m²)")

@@ -215,7 +215,11 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
         if let Some(sigma) = self.sigma.as_ref() {
             for (m, (w, s)) in p.weight.iter_mut().zip(p.scale.iter_mut()).enumerate().take(self.count) {
                 let new = weights.get(m).copied().unwrap_or(T::one());
-                *w = if new.is_finite() && new >= T::zero() { new } else { T::one() };
+                *w = if new.is_finite() && new >= T::zero() {
+                    new
+                } else {
+                    T::one()
+                };
                 *s = w.sqrt() / sigma.get(m).copied().unwrap_or(T::one());
             }
         }

@@ -74,11 +74,17 @@ pub struct RestartConfig<T> {
     pub loss: Loss<T>,
     /// The thresholds of the verdict ([`qualify`]).
     pub confidence: ConfidenceConfig<T>,
+    /// A weighted fit tops its random restarts up to at least this many (either policy), so that the table of
+    /// candidates holds the rival minima the verdict weighs: with 20 random descents 0.4 % of sunlit snapshots at
+    /// 1 and 5 % noise were confident and wrong because the rival was never found, with 100 none were
+    /// (docs/ACCURACY.md). An unweighted fit ignores it.
+    pub confidence_restarts: usize,
 }
 
 impl<T: RealField + Copy> Default for RestartConfig<T> {
     /// 1000 restarts, merge within 1°, κ = 2, floor 1 W²/m⁴ per sensor, pruning at 100 × (J_best + floor) after
-    /// 10 iterations, default descent, the `Faithful` policy; unweighted least squares, default verdict thresholds.
+    /// 10 iterations, default descent, the `Faithful` policy; unweighted least squares, default verdict thresholds,
+    /// at least 100 random descents for a weighted verdict.
     fn default() -> Self {
         RestartConfig {
             restarts: 1000,
@@ -92,6 +98,7 @@ impl<T: RealField + Copy> Default for RestartConfig<T> {
             noise: None,
             loss: Loss::LeastSquares,
             confidence: ConfidenceConfig::default(),
+            confidence_restarts: 100,
         }
     }
 }
@@ -287,6 +294,7 @@ struct Run<'p, 'a, T, M> {
     runs: usize,
     abandoned: usize,
     irls_passes: usize,
+    random_runs: usize,
 }
 
 impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
@@ -311,6 +319,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             runs: 0,
             abandoned: 0,
             irls_passes: 0,
+            random_runs: 0,
         };
         (run, yaw_free, observability)
     }
@@ -353,8 +362,8 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
                 cost = first.cost;
             }
         } else if sensors > determined {
-            let mean_square = self.problem.measured().iter().fold(T::zero(), |a, &q| a + q * q)
-                / convert(sensors as f64);
+            let mean_square =
+                self.problem.measured().iter().fold(T::zero(), |a, &q| a + q * q) / convert(sensors as f64);
             let dof: T = convert((sensors - determined) as f64);
             let s2 = (best.cost / dof).max(T::default_epsilon() * mean_square);
             if s2 > T::zero() && s2.is_finite() {
@@ -386,7 +395,12 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
                 .any(|c| c.likelihood_ratio >= min)
         } else {
             let threshold = self.config.ambiguity_ratio * best.cost + self.floor;
-            table.slots.iter().flatten().filter(distinct).any(|c| c.cost <= threshold)
+            table
+                .slots
+                .iter()
+                .flatten()
+                .filter(distinct)
+                .any(|c| c.cost <= threshold)
         };
         let mut costs = [T::zero(); MAX_CANDIDATES];
         for (slot, c) in costs.iter_mut().zip(table.slots.iter().flatten()) {
@@ -462,11 +476,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             }
             let e = self.problem.evaluate(&attitude)?;
             self.evaluations += 1;
-            let rho = e
-                .residual
-                .iter()
-                .take(e.count)
-                .fold(T::zero(), |a, &z| a + loss.rho(z));
+            let rho = e.residual.iter().take(e.count).fold(T::zero(), |a, &z| a + loss.rho(z));
             if !rho.is_finite() {
                 continue;
             }
@@ -524,6 +534,15 @@ impl<T: RealField + Copy, M: FluxModel<T>> Run<'_, '_, T, M> {
         for _ in 0..count {
             let start = random_start(rng, self.descent.free[1]);
             self.descend_from(&start)?;
+            self.random_runs += 1;
+        }
+        Ok(())
+    }
+
+    /// A weighted fit: random descents up to [`RestartConfig::confidence_restarts`].
+    fn top_up<R: RngCore>(&mut self, rng: &mut R) -> Result<(), AttitudeError> {
+        if self.problem.is_weighted() && self.random_runs < self.config.confidence_restarts {
+            self.random(self.config.confidence_restarts - self.random_runs, rng)?;
         }
         Ok(())
     }
@@ -608,6 +627,7 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
             }
         }
     }
+    run.top_up(rng)?;
     run.refine_robust()?;
     let mut solution = run.finish(yaw_free, observability, initialized, fell_back)?;
     qualify(problem, config, &mut solution)?;
@@ -625,6 +645,7 @@ pub fn solve_faithful<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     let prepared = prepare(problem, config)?;
     let (mut run, yaw_free, observability) = Run::start(&prepared, config);
     run.faithful(extra_starts, rng)?;
+    run.top_up(rng)?;
     run.refine_robust()?;
     run.finish(yaw_free, observability, false, false)
 }

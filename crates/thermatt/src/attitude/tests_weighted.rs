@@ -42,6 +42,7 @@ fn crb_matches_the_empirical_covariance_of_noisy_solves() {
         let problem = Problem::with_noise(&model, &noisy, &sigma).unwrap();
         let cfg = RestartConfig {
             restarts: 0,
+            confidence_restarts: 0,
             ..RestartConfig::default()
         };
         let sol = solve(&problem, &cfg, &[truth], &mut rng).unwrap();
@@ -54,7 +55,10 @@ fn crb_matches_the_empirical_covariance_of_noisy_solves() {
     }
     for i in 0..3 {
         let ratio = (sum2[i] / n as f64) / (predicted[i] / n as f64);
-        assert!((0.70..=1.30).contains(&ratio), "angle {i}: empirical/predicted variance {ratio}");
+        assert!(
+            (0.70..=1.30).contains(&ratio),
+            "angle {i}: empirical/predicted variance {ratio}"
+        );
     }
 }
 
@@ -77,7 +81,12 @@ fn equal_sigmas_give_the_unweighted_solution() {
     let a = solve(&plain, &cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(3)).unwrap();
     let b = solve(&weighted, &cfg, &[], &mut Xoshiro256PlusPlus::seed_from_u64(3)).unwrap();
     assert!(a.attitude.rotation_angle_to(&b.attitude) < 1e-9);
-    assert!((a.cost - b.cost).abs() <= 1e-9 * a.cost.max(1.0), "{} vs {}", a.cost, b.cost);
+    assert!(
+        (a.cost - b.cost).abs() <= 1e-9 * a.cost.max(1.0),
+        "{} vs {}",
+        a.cost,
+        b.cost
+    );
     assert!((b.weighted_cost - a.cost / 9.0).abs() <= 1e-9 * b.weighted_cost.max(1.0));
     assert!(b.weighted && !a.weighted);
     // The same σ from a noise model with δ = 0 and σ₀ = 3.
@@ -144,7 +153,10 @@ fn bad_noise_and_loss_parameters_are_typed_errors() {
     ));
     assert!(matches!(
         Problem::with_noise(&model, &q, &[1.0; 5]),
-        Err(AttitudeError::MeasurementCount { measurements: 5, sensors: 6 })
+        Err(AttitudeError::MeasurementCount {
+            measurements: 5,
+            sensors: 6
+        })
     ));
     let problem = Problem::new(&model, &q).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);

@@ -308,6 +308,12 @@ pub struct Estimate<T> {
     pub descents: usize,
     /// Model evaluations over all descents (a cost measure).
     pub evaluations: usize,
+    /// The Cramér–Rao bound at the lowest-J candidate (issue 12; see [`crate::attitude::qualify`]). With
+    /// [`EstimatorConfig::solver`]`.noise` set the fit is weighted by σ_m = the noise model combined with each
+    /// channel's σ_q ([`crate::attitude::NoiseModel::sigma_with`]); otherwise σ̂ comes from the residual.
+    pub bound: Option<crate::attitude::Bound<T>>,
+    /// The verdict at the lowest-J candidate ([`crate::attitude::Verdict`]).
+    pub verdict: crate::attitude::Verdict<T>,
 }
 
 impl<T: RealField + Copy> Estimate<T> {
@@ -643,6 +649,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             &ctx,
             used,
             &measured,
+            &sigma,
             &exclusions,
             warm_start.as_ref().map_or(&[][..], |s| &s[..]),
             warm.is_none(),
@@ -665,7 +672,7 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
                     if !(span(self.plates(fewer).as_slice(), fewer.count()) > SPAN_TOLERANCE) {
                         continue;
                     }
-                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &exclusions, &starts, false) else {
+                    let Ok(r2) = self.solve_subset(&ctx, fewer, &measured, &sigma, &exclusions, &starts, false) else {
                         continue;
                     };
                     run.descents += r2.descents;
@@ -738,6 +745,8 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
                 StartKind::Cold
             },
             continuity_choice: run.continuity,
+            bound: sol.bound,
+            verdict: sol.verdict,
             descents: run.descents,
             evaluations: run.evaluations,
         })
@@ -784,11 +793,14 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         out
     }
 
+    // The measured fluxes and their σ_q travel side by side; a struct for the pair would only rename them.
+    #[allow(clippy::too_many_arguments)]
     fn solve_subset(
         &mut self,
         ctx: &crate::flux::EpochContext<T>,
         mask: ChannelMask,
         measured: &[T; MAX_CHANNELS],
+        sigma: &[T; MAX_CHANNELS],
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         starts: &[Attitude<T>],
         cold: bool,
@@ -817,11 +829,16 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
             }
         }
         let mut q = [T::zero(); MAX_CHANNELS];
+        // σ_m of the weighted fit (issue 12): the noise model combined with the inverse solver's own σ_q.
+        let mut s = [T::one(); MAX_CHANNELS];
         let mut k = 0usize;
-        for (m, &v) in measured.iter().enumerate().take(self.count) {
+        for (m, (&v, &sq)) in measured.iter().zip(sigma).enumerate().take(self.count) {
             if mask.contains(m) {
-                if let Some(slot) = q.get_mut(k) {
+                if let (Some(slot), Some(ss)) = (q.get_mut(k), s.get_mut(k)) {
                     *slot = v;
+                    if let Some(noise) = self.config.solver.noise {
+                        *ss = noise.sigma_with(v, sq);
+                    }
                 }
                 k += 1;
             }
@@ -831,13 +848,18 @@ impl<T: RealField + Copy, R: RngCore> Estimator<T, R> {
         };
         let model = PlateModel::new(ctx, plates);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
+        let weighted = match (self.config.solver.noise, s.get(..n)) {
+            (Some(_), Some(s)) => Some(Problem::with_noise(&model, q, s).map_err(EstimatorError::Attitude)?),
+            _ => None,
+        };
         let mut cfg = self.config.solver;
         cfg.restarts = if cold {
             self.config.cold_restarts.max(1)
         } else {
             self.config.warm_restarts
         };
-        let mut solution = solve(&problem, &cfg, starts, &mut self.rng).map_err(EstimatorError::Attitude)?;
+        let mut solution = solve(weighted.as_ref().unwrap_or(&problem), &cfg, starts, &mut self.rng)
+            .map_err(EstimatorError::Attitude)?;
         let mut continuity = false;
         if let (true, true, Some(prev)) = (self.config.prefer_continuity, solution.ambiguous, starts.first()) {
             let floor = cfg.ambiguity_floor_w2_m4 * nalgebra::convert::<f64, T>(n as f64);
