@@ -578,7 +578,20 @@ impl<T: RealField + Copy, M: FluxModel<T>> Run<'_, '_, T, M> {
         };
         let scale = self.problem.measured().iter().fold(T::zero(), |a, &q| a + q * q);
         let tol = self.config.init.residual_tolerance;
-        b.cost <= tol * tol * scale
+        // A weighted objective is dimensionless: the check needs the unweighted J of the best.
+        let cost = if self.problem.is_weighted() {
+            match self.problem.evaluate(&b.attitude) {
+                Ok(e) => e
+                    .flux
+                    .iter()
+                    .zip(self.problem.measured())
+                    .fold(T::zero(), |a, (&q, &m)| a + (q - m) * (q - m)),
+                Err(_) => return false,
+            }
+        } else {
+            b.cost
+        };
+        cost <= tol * tol * scale
     }
 }
 
