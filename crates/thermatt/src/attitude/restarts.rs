@@ -22,7 +22,7 @@
 //! on [`Solution::bound`] and the [`Verdict`] from the candidates' likelihood ratios on [`Solution::verdict`]. The
 //! noise level behind both is the configured one for a weighted fit. For an **unweighted** fit it is estimated
 //! from the residual, σ̂² = J_best/(M − n) (n determined angles), floored at ε·Σq²/M; J_w,k = J_k/σ̂² then. Such a
-//! fit is consistent with its own noise by construction (J_w/dof = 1), so [`Doubt::PoorFit`] cannot catch a model
+//! fit is consistent with its own noise by construction (J_w/dof = 1), so [`super::Doubt::PoorFit`] cannot catch a model
 //! error there, and with M − n = 3 degrees of freedom σ̂ is uncertain by a factor of about 2: the calibrated verdict
 //! is the weighted one.
 
