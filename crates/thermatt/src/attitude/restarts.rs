@@ -127,7 +127,8 @@ pub struct Solution<T> {
     pub cost: T,
     /// The best attitude's quaternion (see [`crate::frames`] for the convention).
     pub quaternion: UnitQuaternion<T>,
-    /// The descent that found the best attitude.
+    /// The descent that found the best attitude; its `cost` is the descent's objective (J, J_w for a weighted
+    /// fit, Σ ρ(z) after IRLS).
     pub best_descent: Descent<T>,
     /// Total iterations over all descents.
     pub iterations: usize,
