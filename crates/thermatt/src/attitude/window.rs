@@ -926,16 +926,20 @@ impl<T: RealField + Copy> WindowTable<T> {
                 if cost < c.cost {
                     c.attitude = attitude;
                     c.cost = cost;
+                    c.weighted_cost = cost;
                 }
                 merged = true;
                 break;
             }
         }
         if !merged {
+            // A window's cost is already the weighted J_w; the verdict computes the likelihood ratios.
             let new = Candidate {
                 attitude,
                 cost,
                 hits: 1,
+                weighted_cost: cost,
+                likelihood_ratio: T::one(),
             };
             if self.len < MAX_CANDIDATES {
                 if let Some(slot) = self.slots.get_mut(self.len) {

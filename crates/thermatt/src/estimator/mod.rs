@@ -46,6 +46,8 @@ pub use channel::{Channel, ChannelHealth, HISTORY};
 pub use integrity::{NoUpset, Point, Reals, Rows, Upset, WATCHDOG};
 pub use provider::{EpochProvider, OrbitSource, SunSource};
 
+#[cfg(feature = "confidence")]
+use crate::attitude::qualify;
 #[cfg(feature = "smart-policy")]
 use crate::attitude::solve;
 use crate::attitude::{
@@ -317,6 +319,12 @@ pub struct Estimate<T> {
     pub descents: usize,
     /// Model evaluations over all descents (a cost measure).
     pub evaluations: usize,
+    /// The Cramér–Rao bound at the lowest-J candidate (issue 12; see [`crate::attitude::qualify`]). With
+    /// [`EstimatorConfig::solver`]`.noise` set the fit is weighted by σ_m = the noise model combined with each
+    /// channel's σ_q ([`crate::attitude::NoiseModel::sigma_with`]); otherwise σ̂ comes from the residual.
+    pub bound: Option<crate::attitude::Bound<T>>,
+    /// The verdict at the lowest-J candidate ([`crate::attitude::Verdict`]).
+    pub verdict: crate::attitude::Verdict<T>,
 }
 
 impl<T: RealField + Copy> Estimate<T> {
@@ -795,6 +803,7 @@ where
             &ctx,
             used,
             &measured,
+            &sigma,
             &exclusions,
             warm_start.as_ref().map_or(&[][..], |s| &s[..]),
             warm.is_none(),
@@ -863,6 +872,8 @@ where
                 StartKind::Cold
             },
             continuity_choice: run.continuity,
+            bound: sol.bound,
+            verdict: sol.verdict,
             descents: run.descents,
             evaluations: run.evaluations,
         };
@@ -907,7 +918,7 @@ where
             let mut fewer = *used;
             fewer.0 &= !(1u16 << m);
             // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
-            let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false, upset) else {
+            let Ok(r2) = self.solve_subset(ctx, fewer, measured, sigma, exclusions, &starts, false, upset) else {
                 continue;
             };
             run.descents += r2.descents;
@@ -979,12 +990,14 @@ where
         Some((out, n))
     }
 
+    // The measured fluxes and their σ_q travel side by side; a struct for the pair would only rename them.
     #[allow(clippy::too_many_arguments)]
     fn solve_subset<U: Upset>(
         &mut self,
         ctx: &EpochContext<T, Q>,
         mask: ChannelMask,
         measured: &[T; MAX_CHANNELS],
+        sigma: &[T; MAX_CHANNELS],
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         starts: &[Attitude<T>],
         cold: bool,
@@ -1006,11 +1019,16 @@ where
             });
         }
         let mut q = [T::zero(); MAX_CHANNELS];
+        // σ_m of the weighted fit (issue 12): the noise model combined with the inverse solver's own σ_q.
+        let mut s = [T::one(); MAX_CHANNELS];
         let mut k = 0usize;
-        for (m, &v) in measured.iter().enumerate().take(self.count) {
+        for (m, (&v, &sq)) in measured.iter().zip(sigma).enumerate().take(self.count) {
             if mask.contains(m) {
-                if let Some(slot) = q.get_mut(k) {
+                if let (Some(slot), Some(ss)) = (q.get_mut(k), s.get_mut(k)) {
                     *slot = v;
+                    if let Some(noise) = self.config.solver.noise {
+                        *ss = noise.sigma_with(v, sq);
+                    }
                 }
                 k += 1;
             }
@@ -1021,7 +1039,11 @@ where
         let plain = PlateModel::new(ctx, plates);
         let model = integrity::Hooked::new(&plain, upset);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
-        let solution = self.solve_problem(&problem, starts, cold)?;
+        let weighted = match (self.config.solver.noise, s.get(..n)) {
+            (Some(_), Some(s)) => Some(Problem::with_noise(&model, q, s).map_err(EstimatorError::Attitude)?),
+            _ => None,
+        };
+        let solution = self.solve_problem(weighted.as_ref().unwrap_or(&problem), starts, cold)?;
         self.finish_run(&problem, solution, starts, n)
     }
 
@@ -1041,7 +1063,18 @@ where
             self.config.warm_restarts
         };
         let solved = match cfg.policy {
-            Policy::Faithful => solve_faithful(problem, &cfg, starts, &mut self.rng),
+            Policy::Faithful => {
+                #[allow(unused_mut)]
+                let mut solved = solve_faithful(problem, &cfg, starts, &mut self.rng);
+                // The bound and verdict (issue 12) need the eigen-solver, which a small firmware leaves out.
+                #[cfg(feature = "confidence")]
+                if let Ok(solution) = solved.as_mut() {
+                    if let Err(e) = qualify(problem, &cfg, solution) {
+                        solved = Err(e);
+                    }
+                }
+                solved
+            }
             #[cfg(feature = "smart-policy")]
             Policy::Smart { .. } => solve(problem, &cfg, starts, &mut self.rng),
             #[cfg(not(feature = "smart-policy"))]

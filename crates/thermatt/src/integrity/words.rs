@@ -2,7 +2,7 @@
 //! field fails to compile here until it is covered by the checksum.
 
 use super::{real, static_str, Visit, Visitor};
-use crate::attitude::{DescentConfig, InitConfig, Policy, RestartConfig};
+use crate::attitude::{ConfidenceConfig, DescentConfig, InitConfig, Loss, NoiseModel, Policy, RestartConfig};
 use crate::estimator::{
     ChannelHealth, EpochProvider, EstimatorConfig, Exclusion, HealthConfig, OrbitSource, SunSource,
 };
@@ -268,6 +268,10 @@ impl<T: RealField + Copy> Visit for RestartConfig<T> {
             descent,
             policy,
             init,
+            noise,
+            loss,
+            confidence,
+            confidence_restarts,
         } = self;
         restarts.visit(v);
         real(merge_angle_rad, v);
@@ -277,6 +281,34 @@ impl<T: RealField + Copy> Visit for RestartConfig<T> {
         descent.visit(v);
         policy.visit(v);
         init.visit(v);
+        match noise {
+            None => v.tag(0),
+            Some(NoiseModel { relative, floor_w_m2 }) => {
+                v.tag(1);
+                real(relative, v);
+                real(floor_w_m2, v);
+            }
+        }
+        match loss {
+            Loss::LeastSquares => v.tag(0),
+            Loss::Huber { k } => {
+                v.tag(1);
+                real(k, v);
+            }
+            Loss::Cauchy { c } => {
+                v.tag(2);
+                real(c, v);
+            }
+        }
+        let ConfidenceConfig {
+            min_likelihood_ratio,
+            max_cost_per_dof,
+            max_sigma_rad,
+        } = confidence;
+        real(min_likelihood_ratio, v);
+        real(max_cost_per_dof, v);
+        real(max_sigma_rad, v);
+        confidence_restarts.visit(v);
     }
 }
 
