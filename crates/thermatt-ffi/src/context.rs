@@ -514,6 +514,24 @@ fn result_is_finite(r: &thermatt_result) -> bool {
 /// The C form of a solution's bound and verdict. Non-finite values (none are expected: the library never
 /// reports NaN) become 0, and `cost_per_dof` is capped at `f64::MAX`.
 pub(crate) fn confidence_c(sol: &attitude::Solution<Real>) -> thermatt_confidence {
+    confidence_parts(
+        &sol.verdict,
+        sol.bound.as_ref(),
+        sol.weighted,
+        sol.sigma_hat_w_m2,
+        sol.candidates(),
+    )
+}
+
+/// The C form of a verdict, its bound and the candidates' weighted costs and likelihood ratios (shared by the flux
+/// solve and the temperature pipeline).
+pub(crate) fn confidence_parts<'a>(
+    v: &attitude::Verdict<Real>,
+    bound: Option<&attitude::Bound<Real>>,
+    weighted: bool,
+    sigma_hat_w_m2: Option<Real>,
+    candidates: impl Iterator<Item = &'a attitude::Candidate<Real>>,
+) -> thermatt_confidence {
     let f = |x: Real| {
         let v = real_to_f64(x);
         if v.is_finite() {
@@ -523,11 +541,10 @@ pub(crate) fn confidence_c(sol: &attitude::Solution<Real>) -> thermatt_confidenc
         }
     };
     let deg = |x: Real| f(x).to_degrees();
-    let v = &sol.verdict;
     let mut out = thermatt_confidence {
         assessed: true,
         confident: v.confident,
-        weighted: sol.weighted,
+        weighted,
         doubt: match v.doubt {
             Doubt::None => thermatt_doubt::None,
             Doubt::NoBound => thermatt_doubt::NoBound,
@@ -544,10 +561,10 @@ pub(crate) fn confidence_c(sol: &attitude::Solution<Real>) -> thermatt_confidenc
                 f64::MAX
             }
         },
-        sigma_hat_w_m2: sol.sigma_hat_w_m2.map_or(0.0, f),
+        sigma_hat_w_m2: sigma_hat_w_m2.map_or(0.0, f),
         ..thermatt_confidence::NONE
     };
-    if let Some(b) = sol.bound.as_ref() {
+    if let Some(b) = bound {
         out.has_bound = true;
         out.sigma_deg = b.sigma_rad.map(|s| s.map_or(0.0, deg));
         out.total_sigma_deg = deg(b.total_sigma_rad);
@@ -559,7 +576,7 @@ pub(crate) fn confidence_c(sol: &attitude::Solution<Real>) -> thermatt_confidenc
         .weighted_costs
         .iter_mut()
         .zip(out.likelihood_ratios.iter_mut())
-        .zip(sol.candidates())
+        .zip(candidates)
     {
         *w = f(c.weighted_cost);
         *l = f(c.likelihood_ratio);

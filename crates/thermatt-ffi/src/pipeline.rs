@@ -182,6 +182,13 @@ fn result_of(e: &Estimate<Real>) -> thermatt_result {
         t_s: e.t_s,
         data_age_s: e.data_age_s,
         warm_start: matches!(e.start, thermatt::estimator::StartKind::Warm),
-        confidence: thermatt_confidence::NONE,
+        // The pipeline's fit is unweighted (σ̂ from the residual); the verdict is assessed on every estimate.
+        confidence: crate::context::confidence_parts(
+            &e.verdict,
+            e.bound.as_ref(),
+            false,
+            None,
+            e.candidates.iter().flatten(),
+        ),
     }
 }

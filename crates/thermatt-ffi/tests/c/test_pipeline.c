@@ -147,6 +147,10 @@ int main(int argc, char **argv) {
             }
             CHECK(thermatt_pipeline_get_result(pl, &r) == THERMATT_STATUS_OK);
             CHECK(isfinite(r.pitch_deg) && isfinite(r.yaw_deg) && isfinite(r.roll_deg) && isfinite(r.cost_w2_m4));
+            /* every estimate carries its verdict; a bound has a positive, finite total 1-sigma */
+            CHECK(r.confidence.assessed && !r.confidence.weighted);
+            CHECK(!r.confidence.has_bound || (isfinite(r.confidence.total_sigma_deg) && r.confidence.total_sigma_deg > 0.0));
+            CHECK(!r.confidence.confident || r.confidence.has_bound);
             ++estimates;
             row = (int)floor(r.t_s + 0.5);
             if (row < 0 || row >= truth_rows) continue;
