@@ -113,7 +113,7 @@ def pipeline(elf, log_path, budget, over):
     return bad
 
 
-def flux_demo(elf, log_path, budget):
+def flux_demo(elf, log_path, budget, over):
     log = read_log(log_path, "flux demo")
     stack = [int(field(l, "used_bytes")) for l in log if l.startswith("stack ")]
     warm = [int(field(l, "instructions")) for l in log if l.startswith("solve ") and "mode=warm" in l]
@@ -127,7 +127,7 @@ def flux_demo(elf, log_path, budget):
         "stack_bytes": max(stack),
         "warm_solve_instructions": max(warm),
     }
-    bad = verdicts("thermatt-qemu: flux demo (IHCP x6, solver on dissertation cases)", measured, budget, {}, {})
+    bad = verdicts("thermatt-qemu: flux demo (IHCP x6, solver on dissertation cases)", measured, budget, over, {})
     if cold:
         print(f"{'cold_solve_instructions':<28}{max(cold):>12}{'(report)':>12}  1000 restarts, largest of {len(cold)}")
     return bad
@@ -163,7 +163,7 @@ def main():
     budget, over = toml["budget"], toml.get("over_budget", {})
     bad = pipeline(a.estimator_elf, a.estimator_log, budget, over)
     if a.elf and a.log:
-        bad += flux_demo(a.elf, a.log, budget)
+        bad += flux_demo(a.elf, a.log, budget, toml.get("over_budget_demo", {}))
     if a.policy_log:
         policy(a.policy_log)
     sys.exit(1 if bad else 0)
