@@ -394,7 +394,12 @@ pub fn run_estimator(
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> Result<EstimatorSummary, DemoError> {
     let clock = SimClock::new();
-    let mut front_ends = case2_front_ends(&clock)?;
+    // Used in place, not moved out of the result (one 0.5 KB copy less on the stack during the estimates).
+    let mut built = case2_front_ends(&clock);
+    let front_ends = match &mut built {
+        Ok(f) => f,
+        Err(e) => return Err(*e),
+    };
     let mut sink = EstimatorSink {
         estimator: est,
         t0_s: f64::from(Trace::CASE2_WINDOW_START_S),
@@ -406,7 +411,7 @@ pub fn run_estimator(
     let mut delay = SimDelay(&clock);
     let mut clk = &clock;
     for k in 0..WINDOW_ROUNDS {
-        summary.channel_errors += poll(&mut acq, &mut front_ends, &mut clk, &mut delay, &mut sink);
+        summary.channel_errors += poll(&mut acq, front_ends, &mut clk, &mut delay, &mut sink);
         if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
             if let Some(t) = sink.estimator.aligned_time() {
                 summary.estimates += 1;

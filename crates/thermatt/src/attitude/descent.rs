@@ -20,7 +20,7 @@
 //! with [`StopReason::Singular`]. After a fall-back
 //! the conjugate direction restarts from the gradient. Every loop is bounded.
 
-use super::problem::{Evaluation, FluxModel, Problem};
+use super::problem::{Evaluation, FluxModel, Problem, MAX_SENSORS};
 use super::AttitudeError;
 use crate::frames::Attitude;
 use nalgebra::{convert, Matrix3, RealField, Vector3};
@@ -170,6 +170,8 @@ fn hold<T: RealField + Copy>(d: Matrix3<T>, b: Vector3<T>, free: [bool; 3]) -> (
 
 /// The dissertation's vector step: solves D α = b (3.65–3.78) by Cholesky and returns the angle increment
 /// −α ∘ p, or `None` when D is not positive definite.
+// Not inlined (nor the fall-backs): the Gram systems' temporaries are off the stack during evaluations.
+#[inline(never)]
 pub fn vector_step<T: RealField + Copy>(
     e: &Evaluation<T>,
     direction: &Vector3<T>,
@@ -193,6 +195,7 @@ pub fn gauss_newton_step<T: RealField + Copy>(e: &Evaluation<T>, free: [bool; 3]
     Some(masked(-delta, free))
 }
 
+#[inline(never)]
 fn damped_step<T: RealField + Copy>(e: &Evaluation<T>, mu: T, free: [bool; 3]) -> Option<Vector3<T>> {
     let (gtg, gtr) = normal_equations(e);
     // τ keeps the damped matrix positive definite even where a diagonal element of GᵀG is 0.
@@ -205,11 +208,11 @@ fn damped_step<T: RealField + Copy>(e: &Evaluation<T>, mu: T, free: [bool; 3]) -
     step.iter().all(|s| s.is_finite()).then_some(step)
 }
 
-/// An accepted step: the increment, the new point, its evaluation and how the step was found.
+/// An accepted step: the increment, the new point and how the step was found (its evaluation is in the trial
+/// buffer of [`descend`]).
 struct Accepted<T> {
     step: Vector3<T>,
     attitude: Attitude<T>,
-    evaluation: Evaluation<T>,
     kind: StepKind,
 }
 
@@ -232,6 +235,18 @@ fn moved<T: RealField + Copy>(
     Ok(x)
 }
 
+/// An all-zero evaluation record, filled by [`Problem::evaluate_into`].
+fn blank<T: RealField + Copy>() -> Evaluation<T> {
+    Evaluation {
+        count: 0,
+        flux: [T::zero(); MAX_SENSORS],
+        residual: [T::zero(); MAX_SENSORS],
+        jacobian: [[T::zero(); 3]; MAX_SENSORS],
+        cost: T::zero(),
+        gradient: Vector3::zeros(),
+    }
+}
+
 /// Runs one descent from `start`.
 ///
 /// The start is reduced into the definition ranges first. Model errors propagate; a non-finite model value at a
@@ -243,7 +258,12 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
 ) -> Result<Descent<T>, AttitudeError> {
     let free = config.free;
     let mut x = start.reduced();
-    let mut ev = problem.evaluate(&x)?;
+    // Two evaluation records only: the current point's and the trial's, swapped on acceptance (a
+    // microcontroller's stack holds no further copies).
+    let mut current = blank();
+    problem.evaluate_into(&x, &mut current)?;
+    let mut scratch = blank();
+    let (mut ev, mut te) = (&mut current, &mut scratch);
     let mut evaluations = 1usize;
     let mut g = masked(ev.gradient, free);
     let mut p = g;
@@ -272,19 +292,14 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
             |step: Vector3<T>, kind: StepKind, accept_any: bool| -> Result<Option<Accepted<T>>, AttitudeError> {
                 let attitude = moved(&x, &step, free)?;
                 evaluations += 1;
-                Ok(match problem.evaluate(&attitude) {
-                    Ok(evaluation) if accept_any || evaluation.cost < ev.cost => Some(Accepted {
-                        step,
-                        attitude,
-                        evaluation,
-                        kind,
-                    }),
+                Ok(match problem.evaluate_into(&attitude, te) {
+                    Ok(()) if accept_any || te.cost < ev.cost => Some(Accepted { step, attitude, kind }),
                     _ => None,
                 })
             };
 
         // 1. The vector step.
-        let vector = vector_step(&ev, &p, free);
+        let vector = vector_step(ev, &p, free);
         let mut accepted = match vector {
             Some(step) => trial(step, StepKind::Vector, config.faithful_steps)?,
             None => None,
@@ -296,7 +311,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
             if accepted.is_some() {
                 break;
             }
-            if let Some(step) = damped_step(&ev, mu, free) {
+            if let Some(step) = damped_step(ev, mu, free) {
                 accepted = trial(step, StepKind::Damped, false)?;
                 if accepted.is_some() {
                     mu_start = (mu * convert(0.1)).max(convert(MIN_DAMPING));
@@ -344,7 +359,6 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
         let Some(Accepted {
             step,
             attitude: trial,
-            evaluation: te,
             kind,
         }) = accepted
         else {
@@ -359,7 +373,7 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
 
         iterations += 1;
         x = trial;
-        ev = te;
+        core::mem::swap(&mut ev, &mut te);
         let g_new = masked(ev.gradient, free);
         let g_norm2 = g_new.norm_squared();
         since_reset += 1;

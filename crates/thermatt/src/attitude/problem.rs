@@ -77,6 +77,7 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
     ///
     /// Errors: fewer than three sensors, more than [`MAX_SENSORS`], a measurement count that differs from the
     /// sensor count, NaN/infinite or negative fluxes, and sensor normals that span fewer than three dimensions.
+    #[inline(never)]
     pub fn new(model: &'a M, measured_w_m2: &[T]) -> Result<Self, AttitudeError> {
         let count = model.sensor_count();
         if count < 3 {
@@ -132,15 +133,29 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
 
     /// Evaluates residuals, J and ∇J at an attitude.
     pub fn evaluate(&self, attitude: &Attitude<T>) -> Result<Evaluation<T>, AttitudeError> {
-        let n = self.count;
         let mut e = Evaluation {
-            count: n,
+            count: self.count,
             flux: [T::zero(); MAX_SENSORS],
             residual: [T::zero(); MAX_SENSORS],
             jacobian: [[T::zero(); 3]; MAX_SENSORS],
             cost: T::zero(),
             gradient: Vector3::zeros(),
         };
+        self.evaluate_into(attitude, &mut e)?;
+        Ok(e)
+    }
+
+    /// [`Problem::evaluate`] into an existing record, which it overwrites whole (on an error its contents are
+    /// unspecified). Lets a caller reuse one buffer instead of holding returned copies (a microcontroller's
+    /// stack).
+    pub fn evaluate_into(&self, attitude: &Attitude<T>, e: &mut Evaluation<T>) -> Result<(), AttitudeError> {
+        let n = self.count;
+        e.count = n;
+        e.flux.fill(T::zero());
+        e.residual.fill(T::zero());
+        e.jacobian.fill([T::zero(); 3]);
+        e.cost = T::zero();
+        e.gradient = Vector3::zeros();
         let (flux, jac) = match (e.flux.get_mut(..n), e.jacobian.get_mut(..n)) {
             (Some(f), Some(j)) => (f, j),
             _ => {
@@ -170,12 +185,13 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
                 roll_rad: to_f64(attitude.roll),
             });
         }
-        Ok(e)
+        Ok(())
     }
 }
 
 /// Checks that the sensor normals span three dimensions: the smallest eigenvalue of Σ N Nᵀ must exceed a
 /// tolerance (normals are unit, so the trace is M).
+#[inline(never)]
 fn check_span<T: RealField + Copy, M: FluxModel<T>>(model: &M, count: usize) -> Result<(), AttitudeError> {
     let mut scatter = nalgebra::Matrix3::<T>::zeros();
     let mut known = 0usize;

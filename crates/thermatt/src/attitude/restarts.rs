@@ -228,6 +228,7 @@ struct Run<'p, 'a, T, M> {
 impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
     /// A run with nothing descended yet; yaw is held in shadow. Returns whether yaw is free, and the epoch's
     /// observability.
+    #[inline(never)]
     fn start(problem: &'p Problem<'a, T, M>, config: &'p RestartConfig<T>) -> (Self, bool, Observability) {
         let observability = problem.model().observability();
         let mut descent = config.descent;
@@ -259,6 +260,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
     }
 
     /// The solution: the best descent, the table of distinct minima and the ambiguity flag.
+    #[inline(never)]
     fn finish(
         self,
         yaw_free: bool,

@@ -350,6 +350,24 @@ where
     pub fn estimate_with_upset<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<Estimate<T>, EstimatorError> {
         upset.at(Point::Rest, self);
         let protection = self.protection();
+        // One result, returned as it is: the estimate is not copied out of the run's result and back (a
+        // microcontroller's stack).
+        let mut previous = None;
+        let mut result = match self.before_runs(t_s, protection) {
+            Ok(()) if protection.dual_execution => self.dual_run(t_s, upset, &mut previous),
+            Ok(()) => self.estimate_once(t_s, upset, &mut previous),
+            Err(e) => Err(e),
+        };
+        if let Ok(estimate) = &result {
+            if let Err(e) = self.after_runs(estimate, previous, protection) {
+                result = Err(e);
+            }
+        }
+        result
+    }
+
+    /// The checks and the one change to the channels before the run(s) of [`Estimator::estimate_with_upset`].
+    fn before_runs(&mut self, t_s: f64, protection: Protection) -> Result<(), EstimatorError> {
         if protection.checksums {
             self.verify()?;
         }
@@ -365,11 +383,16 @@ where
                 self.seal_channel(m);
             }
         }
-        let (estimate, previous) = if protection.dual_execution {
-            self.dual_run(t_s, upset)?
-        } else {
-            self.estimate_once(t_s, upset)?
-        };
+        Ok(())
+    }
+
+    /// The checks after the run(s) of [`Estimator::estimate_with_upset`] and the warm start they leave.
+    fn after_runs(
+        &mut self,
+        estimate: &Estimate<T>,
+        previous: Option<Previous<T>>,
+        protection: Protection,
+    ) -> Result<(), EstimatorError> {
         // After the run(s): an upset of the configuration during the solve shows here; with dual execution the
         // state is checked too (without it, an upset of the state during the run is caught by the next check).
         if protection.checksums {
@@ -380,34 +403,40 @@ where
             }
         }
         if protection.self_check {
-            self.self_check(&estimate)?;
+            self.self_check(estimate)?;
         }
-        self.previous = Some(previous);
+        self.previous = previous;
         if protection.checksums {
             self.seal_core();
         }
-        Ok(estimate)
+        Ok(())
     }
 
     /// Both runs of a dual execution, from the same state and RNG state, compared through the CRC of their
-    /// outputs. Not inlined, so that the second result's frame exists only when dual execution is on.
+    /// outputs; the first run's warm start is written to `previous`. Not inlined, so that the second result's
+    /// frame exists only when dual execution is on.
     #[inline(never)]
-    fn dual_run<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
+    fn dual_run<U: Upset>(
+        &mut self,
+        t_s: f64,
+        upset: &mut U,
+        previous: &mut Option<Previous<T>>,
+    ) -> Result<Estimate<T>, EstimatorError> {
         let rng = self.rng.clone();
-        let first = self.estimate_once(t_s, upset);
+        let first = self.estimate_once(t_s, upset, previous);
         upset.at(Point::BetweenRuns, self);
         self.rng = rng;
-        let second = self.estimate_once(t_s, upset);
+        let second = self.estimate_once(t_s, upset, &mut None);
         match (first, second) {
-            (Ok((a, pa)), Ok((b, _))) => {
+            (Ok(a), Ok(b)) => {
                 let (fa, fb) = (fingerprint(&a), fingerprint(&b));
                 if fa != fb {
                     return Err(EstimatorError::DualMismatch { first: fa, second: fb });
                 }
-                Ok((a, pa))
+                Ok(a)
             }
             (Err(a), Err(b)) if a == b => Err(a),
-            (Ok((a, _)), Err(_)) | (Err(_), Ok((a, _))) => Err(EstimatorError::DualMismatch {
+            (Ok(a), Err(_)) | (Err(_), Ok(a)) => Err(EstimatorError::DualMismatch {
                 first: fingerprint(&a),
                 second: 0,
             }),
@@ -442,7 +471,9 @@ where
             }
         }
         let (ctx, _) = self.epoch(e.t_s)?;
-        let Some((plates, n)) = self.plates(e.used) else {
+        let mut selected = None;
+        self.plates(e.used, &mut selected);
+        let Some((plates, n)) = selected else {
             return Err(EstimatorError::NonFiniteOutput);
         };
         let mut measured = [T::zero(); MAX_CHANNELS];

@@ -742,20 +742,26 @@ where
         any.is_finite().then_some(any)
     }
 
-    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG; returns the
-    /// estimate and the warm start it leaves for the next one. Not inlined: the protection around it keeps its own
+    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG (and
+    /// `previous`); returns the estimate and writes the warm start it leaves for the next one to `previous`. Not inlined: the protection around it keeps its own
     /// frame small.
     #[inline(never)]
     fn estimate_once<U: Upset>(
         &mut self,
         t_s: f64,
         upset: &mut U,
-    ) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
+        previous: &mut Option<Previous<T>>,
+    ) -> Result<Estimate<T>, EstimatorError> {
         if !t_s.is_finite() {
             return Err(EstimatorError::NonFiniteTime { t_s });
         }
-        let (mut ctx, in_shadow) = self.epoch(t_s)?;
-        upset.at(Point::Context, &mut ctx);
+        // Used in place, not moved out of the result (one copy less on a microcontroller's stack).
+        let mut epoch = self.epoch(t_s);
+        let (ctx, in_shadow) = match &mut epoch {
+            Ok((ctx, in_shadow)) => (ctx, *in_shadow),
+            Err(e) => return Err(*e),
+        };
+        upset.at(Point::Context, ctx);
         let health = self.config.health;
         let newest = self.reference_t_s().unwrap_or(f64::NEG_INFINITY);
 
@@ -763,6 +769,146 @@ where
         let mut measured = [zero; MAX_CHANNELS];
         let mut sigma = [zero; MAX_CHANNELS];
         let mut exclusions: [Option<Exclusion>; MAX_CHANNELS] = [None; MAX_CHANNELS];
+        let mut used = self.align_channels(t_s, newest, &mut measured, &mut sigma, &mut exclusions);
+
+        upset.at(Point::Aligned, &mut (Reals(&mut measured), Reals(&mut sigma)));
+
+        let warm = self.previous.filter(|p| {
+            let gap = t_s - p.t_s;
+            gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || in_shadow)
+        });
+        let warm_start = warm.map(|p| [p.attitude]);
+        let mut slot = None;
+        self.solve_subset(
+            ctx,
+            used,
+            &measured,
+            &exclusions,
+            warm_start.as_ref().map_or(&[][..], |s| &s[..]),
+            warm.is_none(),
+            upset,
+            &mut slot,
+        )?;
+        // A successful solve always fills the slot.
+        let Some(run) = slot.as_mut() else {
+            return Err(EstimatorError::NonFiniteOutput);
+        };
+
+        // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
+        // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
+        if health.outlier_sigma > 0.0 && used.count() > 3 {
+            let warm_attitude = warm.map(|p| p.attitude);
+            self.outlier_round(
+                ctx,
+                run,
+                &mut used,
+                &measured,
+                &sigma,
+                &mut exclusions,
+                warm_attitude,
+                upset,
+            );
+        }
+
+        let start = if warm.is_some() {
+            StartKind::Warm
+        } else {
+            StartKind::Cold
+        };
+        self.assemble(
+            t_s,
+            newest,
+            in_shadow,
+            start,
+            run,
+            used,
+            &measured,
+            &sigma,
+            &exclusions,
+            previous,
+        )
+    }
+
+    /// The estimate of a run and the warm start it leaves (into `previous`). Not inlined, so that its temporaries
+    /// are off the stack during the solve.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        &self,
+        t_s: f64,
+        newest: f64,
+        in_shadow: bool,
+        start: StartKind,
+        run: &Run<T>,
+        used: ChannelMask,
+        measured: &[T; MAX_CHANNELS],
+        sigma: &[T; MAX_CHANNELS],
+        exclusions: &[Option<Exclusion>; MAX_CHANNELS],
+        previous: &mut Option<Previous<T>>,
+    ) -> Result<Estimate<T>, EstimatorError> {
+        let zero = T::zero();
+        let sol = &run.solution;
+        let attitude = sol.attitude;
+        if !(sol.cost.is_finite()
+            && attitude.pitch.is_finite()
+            && attitude.yaw.is_finite()
+            && attitude.roll.is_finite())
+        {
+            return Err(EstimatorError::NonFiniteOutput);
+        }
+        let mut residuals = [zero; MAX_CHANNELS];
+        for (k, m) in (0..self.count).filter(|&m| used.contains(m)).enumerate() {
+            if let (Some(slot), Some(&r)) = (residuals.get_mut(m), run.residuals.get(k)) {
+                *slot = r;
+            }
+        }
+        *previous = Some(Previous {
+            t_s,
+            attitude,
+            yaw_determined: sol.determined[1],
+        });
+        // Built in the return value, not in a local first (one copy less on a microcontroller's stack).
+        Ok(Estimate {
+            t_s,
+            data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
+            attitude,
+            dcm_orbital_to_body: attitude.matrix_a(),
+            quaternion: sol.quaternion,
+            cost: sol.cost,
+            channels: self.count,
+            residuals_w_m2: residuals,
+            measured_w_m2: *measured,
+            sigma_w_m2: *sigma,
+            used,
+            exclusions: *exclusions,
+            observability: sol.observability,
+            determined: sol.determined,
+            in_shadow,
+            ambiguous: sol.ambiguous,
+            candidates: sol.candidates,
+            candidate_count: sol.candidate_count,
+            stop: sol.best_descent.stop,
+            start,
+            continuity_choice: run.continuity,
+            descents: run.descents,
+            evaluations: run.evaluations,
+        })
+    }
+
+    /// The aligned flux and σ of every channel at `t_s` into `measured`/`sigma` (or why a channel is excluded
+    /// into `exclusions`); returns the channels used. Not inlined, so that the alignment's temporaries are off the
+    /// stack during the solve.
+    #[inline(never)]
+    fn align_channels(
+        &mut self,
+        t_s: f64,
+        newest: f64,
+        measured: &mut [T; MAX_CHANNELS],
+        sigma: &mut [T; MAX_CHANNELS],
+        exclusions: &mut [Option<Exclusion>; MAX_CHANNELS],
+    ) -> ChannelMask {
+        let health = self.config.health;
+        let zero = T::zero();
         let mut used = ChannelMask::default();
         for (m, slot) in self.channels.as_mut().iter_mut().enumerate().take(self.count) {
             let Some(ch) = slot.as_mut() else { continue };
@@ -783,90 +929,7 @@ where
                 }
             }
         }
-
-        upset.at(Point::Aligned, &mut (Reals(&mut measured), Reals(&mut sigma)));
-
-        let warm = self.previous.filter(|p| {
-            let gap = t_s - p.t_s;
-            gap.abs() <= self.config.warm_max_gap_s && (p.yaw_determined || in_shadow)
-        });
-        let warm_start = warm.map(|p| [p.attitude]);
-        let mut run = self.solve_subset(
-            &ctx,
-            used,
-            &measured,
-            &exclusions,
-            warm_start.as_ref().map_or(&[][..], |s| &s[..]),
-            warm.is_none(),
-            upset,
-        )?;
-
-        // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
-        // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
-        if health.outlier_sigma > 0.0 && used.count() > 3 {
-            let warm_attitude = warm.map(|p| p.attitude);
-            self.outlier_round(
-                &ctx,
-                &mut run,
-                &mut used,
-                &measured,
-                &sigma,
-                &mut exclusions,
-                warm_attitude,
-                upset,
-            );
-        }
-
-        let sol = run.solution;
-        let attitude = sol.attitude;
-        if !(sol.cost.is_finite()
-            && attitude.pitch.is_finite()
-            && attitude.yaw.is_finite()
-            && attitude.roll.is_finite())
-        {
-            return Err(EstimatorError::NonFiniteOutput);
-        }
-        let mut residuals = [zero; MAX_CHANNELS];
-        for (k, m) in (0..self.count).filter(|&m| used.contains(m)).enumerate() {
-            if let (Some(slot), Some(&r)) = (residuals.get_mut(m), run.residuals.get(k)) {
-                *slot = r;
-            }
-        }
-        let previous = Previous {
-            t_s,
-            attitude,
-            yaw_determined: sol.determined[1],
-        };
-        let estimate = Estimate {
-            t_s,
-            data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
-            attitude,
-            dcm_orbital_to_body: attitude.matrix_a(),
-            quaternion: sol.quaternion,
-            cost: sol.cost,
-            channels: self.count,
-            residuals_w_m2: residuals,
-            measured_w_m2: measured,
-            sigma_w_m2: sigma,
-            used,
-            exclusions,
-            observability: sol.observability,
-            determined: sol.determined,
-            in_shadow,
-            ambiguous: sol.ambiguous,
-            candidates: sol.candidates,
-            candidate_count: sol.candidate_count,
-            stop: sol.best_descent.stop,
-            start: if warm.is_some() {
-                StartKind::Warm
-            } else {
-                StartKind::Cold
-            },
-            continuity_choice: run.continuity,
-            descents: run.descents,
-            evaluations: run.evaluations,
-        };
-        Ok((estimate, previous))
+        used
     }
 
     /// The epoch at `t_s`: the flux context and whether the spacecraft is in shadow. Not inlined, so that the
@@ -902,33 +965,45 @@ where
             return;
         }
         let starts = [warm_attitude.unwrap_or(run.solution_attitude), run.solution_attitude];
-        let mut best: Option<(usize, f64, Run<T>)> = None;
+        // One run record only, the trial's: a best trial that passes the acceptance test below replaces `run` at
+        // once. Any later best has a smaller normalised cost and passes too, so this keeps the same subset as
+        // holding the best apart and testing it at the end (a microcontroller's stack holds no further copies).
+        let mut slot = None;
+        let (mut descents, mut evaluations) = (run.descents, run.evaluations);
+        let mut best: Option<(usize, f64)> = None;
+        let mut taken: Option<usize> = None;
         for m in (0..self.count).filter(|&m| used.contains(m)) {
             let mut fewer = *used;
             fewer.0 &= !(1u16 << m);
             // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
-            let Ok(r2) = self.solve_subset(ctx, fewer, measured, exclusions, &starts, false, upset) else {
+            if self
+                .solve_subset(ctx, fewer, measured, exclusions, &starts, false, upset, &mut slot)
+                .is_err()
+            {
+                continue;
+            }
+            let Some(r2) = slot.as_ref() else {
                 continue;
             };
-            run.descents += r2.descents;
-            run.evaluations += r2.evaluations;
-            let (z, t2) = self.worst_z(&r2, fewer, measured, sigma);
-            if z <= health.outlier_sigma && best.as_ref().is_none_or(|(_, bt, _)| t2 < *bt) {
-                best = Some((m, t2, r2));
+            descents += r2.descents;
+            evaluations += r2.evaluations;
+            let (z, t2) = self.worst_z(r2, fewer, measured, sigma);
+            if z <= health.outlier_sigma && best.is_none_or(|(_, bt)| t2 < bt) {
+                best = Some((m, t2));
+                // Accept only a clear improvement: the rest fits within its uncertainty and the normalised cost
+                // falls fourfold.
+                if t2 * 4.0 < total {
+                    *run = *r2;
+                    taken = Some(m);
+                }
             }
         }
-        if let Some((m, t2, r2)) = best {
-            // Accept only a clear improvement: the rest fits within its uncertainty and the normalised cost falls
-            // fourfold.
-            if t2 * 4.0 < total {
-                let (descents, evaluations) = (run.descents, run.evaluations);
-                *run = r2;
-                run.descents = descents;
-                run.evaluations = evaluations;
-                used.0 &= !(1u16 << m);
-                if let Some(e) = exclusions.get_mut(m) {
-                    *e = Some(Exclusion::Outlier);
-                }
+        run.descents = descents;
+        run.evaluations = evaluations;
+        if let Some(m) = taken {
+            used.0 &= !(1u16 << m);
+            if let Some(e) = exclusions.get_mut(m) {
+                *e = Some(Exclusion::Outlier);
             }
         }
     }
@@ -957,9 +1032,10 @@ where
         (worst, total)
     }
 
-    /// The plates of the channels in `mask`, packed in channel order, and their number (`None` for an empty
-    /// set); the slots after them repeat the first and are never used.
-    fn plates(&self, mask: ChannelMask) -> Option<([Plate<T>; MAX_CHANNELS], usize)> {
+    /// The plates of the channels in `mask`, packed in channel order, and their number, written to `out` (`None`
+    /// for an empty set); the slots after them repeat the first and are never used. Written in place, not
+    /// returned, so that the 16 plates are not copied on a microcontroller's stack.
+    fn plates(&self, mask: ChannelMask, out: &mut Option<([Plate<T>; MAX_CHANNELS], usize)>) {
         let mut selected = self
             .channels
             .as_ref()
@@ -967,16 +1043,17 @@ where
             .enumerate()
             .take(self.count)
             .filter_map(|(m, ch)| ch.as_ref().filter(|_| mask.contains(m)).map(Channel::plate));
-        let first = *selected.next()?;
-        let mut out = [first; MAX_CHANNELS];
-        let mut n = 1usize;
+        let Some(first) = selected.next() else {
+            *out = None;
+            return;
+        };
+        let (plates, n) = out.insert(([*first; MAX_CHANNELS], 1usize));
         for p in selected {
-            if let Some(slot) = out.get_mut(n) {
+            if let Some(slot) = plates.get_mut(*n) {
                 *slot = *p;
-                n += 1;
+                *n += 1;
             }
         }
-        Some((out, n))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -989,8 +1066,11 @@ where
         starts: &[Attitude<T>],
         cold: bool,
         upset: &mut U,
-    ) -> Result<Run<T>, EstimatorError> {
-        let Some((plates, n)) = self.plates(mask) else {
+        out: &mut Option<Run<T>>,
+    ) -> Result<(), EstimatorError> {
+        let mut selected = None;
+        self.plates(mask, &mut selected);
+        let Some((plates, n)) = selected.as_ref().map(|(p, n)| (p, *n)) else {
             return Err(EstimatorError::NotEnoughSensors {
                 usable: 0,
                 smallest_eigenvalue: 0.0,
@@ -1021,19 +1101,21 @@ where
         let plain = PlateModel::new(ctx, plates);
         let model = integrity::Hooked::new(&plain, upset);
         let problem = Problem::new(&model, q).map_err(EstimatorError::Attitude)?;
-        let solution = self.solve_problem(&problem, starts, cold)?;
-        self.finish_run(&problem, solution, starts, n)
+        self.solve_problem(&problem, starts, cold, out)?;
+        self.finish_run(&problem, starts, n, out)
     }
 
-    /// The restart solve of a subset's problem (`cold`: the cold restarts, else the warm ones). Not inlined, so
-    /// that the solver configuration's copy is on the stack only during the solve.
+    /// The restart solve of a subset's problem (`cold`: the cold restarts, else the warm ones), written to `out`
+    /// as a run without continuity preference or residuals (see [`Estimator::finish_run`]). Not inlined, so that
+    /// the solver configuration's copy is on the stack only during the solve.
     #[inline(never)]
     fn solve_problem<M: FluxModel<T>>(
         &mut self,
         problem: &Problem<'_, T, M>,
         starts: &[Attitude<T>],
         cold: bool,
-    ) -> Result<Solution<T>, EstimatorError> {
+        out: &mut Option<Run<T>>,
+    ) -> Result<(), EstimatorError> {
         let mut cfg = self.config.solver;
         cfg.restarts = if cold {
             self.config.cold_restarts.max(1)
@@ -1047,21 +1129,37 @@ where
             #[cfg(not(feature = "smart-policy"))]
             Policy::Smart { .. } => return Err(EstimatorError::PolicyUnavailable { policy: cfg.policy }),
         };
-        solved.map_err(EstimatorError::Attitude)
+        let solution = match solved {
+            Ok(solution) => solution,
+            Err(e) => return Err(EstimatorError::Attitude(e)),
+        };
+        *out = Some(Run {
+            solution,
+            continuity: false,
+            solution_attitude: solution.attitude,
+            residuals: [T::zero(); MAX_SENSORS],
+            descents: solution.restarts,
+            evaluations: solution.evaluations,
+        });
+        Ok(())
     }
 
-    /// A subset's run from its solution: the continuity preference ([`EstimatorConfig::prefer_continuity`]) and
-    /// the residuals at the reported attitude. Not inlined, so that its evaluation is never on the stack during
-    /// the solve.
+    /// A subset's run completed from its solution in `out`: the continuity preference ([`EstimatorConfig::prefer_continuity`]) and
+    /// the residuals at the reported attitude, written to `out` (on an error its contents are unspecified). Not
+    /// inlined, so that its evaluation is never on the stack during the solve.
     #[inline(never)]
     fn finish_run<M: FluxModel<T>>(
         &self,
         problem: &Problem<'_, T, M>,
-        mut solution: Solution<T>,
         starts: &[Attitude<T>],
         n: usize,
-    ) -> Result<Run<T>, EstimatorError> {
+        out: &mut Option<Run<T>>,
+    ) -> Result<(), EstimatorError> {
         let cfg = &self.config.solver;
+        let Some(run) = out.as_mut() else {
+            return Err(EstimatorError::Attitude(AttitudeError::NoStarts));
+        };
+        let solution = &mut run.solution;
         let mut continuity = false;
         if let (true, true, Some(prev)) = (self.config.prefer_continuity, solution.ambiguous, starts.first()) {
             let floor = cfg.ambiguity_floor_w2_m4 * nalgebra::convert::<f64, T>(n as f64);
@@ -1084,14 +1182,10 @@ where
             }
         }
         let eval = problem.evaluate(&solution.attitude).map_err(EstimatorError::Attitude)?;
-        Ok(Run {
-            solution,
-            continuity,
-            solution_attitude: solution.attitude,
-            residuals: eval.residual,
-            descents: solution.restarts,
-            evaluations: solution.evaluations,
-        })
+        run.solution_attitude = run.solution.attitude;
+        run.continuity = continuity;
+        run.residuals = eval.residual;
+        Ok(())
     }
 }
 
@@ -1127,6 +1221,7 @@ fn residual_cost<T: RealField + Copy, const Q: usize>(
 }
 
 /// One solve over a subset.
+#[derive(Clone, Copy)]
 struct Run<T> {
     solution: Solution<T>,
     /// The continuity preference replaced the lowest-J candidate.
@@ -1140,6 +1235,7 @@ struct Run<T> {
 
 /// The smallest eigenvalue of Σ N Nᵀ over the plates, computed in `T` (as the attitude problem's own check: on
 /// an FPU without double precision an f64 eigen-solve would cost more than a warm descent) and reported as f64.
+#[inline(never)]
 fn span<T: RealField + Copy>(plates: &[Plate<T>], n: usize) -> f64 {
     if n < 3 {
         return 0.0;

@@ -76,10 +76,7 @@ fn phase_estimator(
     slots: &'static mut ChannelSlots,
     slot: &'static mut MaybeUninit<FwEstimator<'static>>,
 ) {
-    let est = match demo::case2_estimator(slots) {
-        Ok(est) => slot.write(est),
-        Err(e) => rt::fail(out, &e),
-    };
+    let est = init_estimator(out, slots, slot);
     rt::mark(out, "estimator_init");
     let mut counter = || rt::ticks() * rt::NS_PER_TICK;
     let (summary, insn) = rt::instructions(|| {
@@ -103,6 +100,20 @@ fn phase_estimator(
         insn
     );
     line.emit(out);
+}
+
+/// Builds the estimator into its static slot. Not inlined, so that the construction's result (the estimator by
+/// value, ≈ 0.5 KB) is off the stack during the run.
+#[inline(never)]
+fn init_estimator(
+    out: &mut hio::HostStream,
+    slots: &'static mut ChannelSlots,
+    slot: &'static mut MaybeUninit<FwEstimator<'static>>,
+) -> &'static mut FwEstimator<'static> {
+    match demo::case2_estimator(slots) {
+        Ok(est) => slot.write(est),
+        Err(e) => rt::fail(out, &e),
+    }
 }
 
 /// Prints one estimate line. Not inlined, so that the formatting's stack frames are never live at the same time
