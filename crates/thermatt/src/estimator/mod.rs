@@ -742,9 +742,9 @@ where
         any.is_finite().then_some(any)
     }
 
-    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG (and
-    /// `previous`); returns the estimate and writes the warm start it leaves for the next one to `previous`. Not inlined: the protection around it keeps its own
-    /// frame small.
+    /// One run of the estimate at `t_s`: alignment, solve, outlier test. Changes nothing but the RNG; returns the
+    /// estimate and writes the warm start it leaves for the next one to `previous`. Not inlined: the protection
+    /// around it keeps its own frame small.
     #[inline(never)]
     fn estimate_once<U: Upset>(
         &mut self,
@@ -1144,9 +1144,9 @@ where
         Ok(())
     }
 
-    /// A subset's run completed from its solution in `out`: the continuity preference ([`EstimatorConfig::prefer_continuity`]) and
-    /// the residuals at the reported attitude, written to `out` (on an error its contents are unspecified). Not
-    /// inlined, so that its evaluation is never on the stack during the solve.
+    /// Completes the subset's run in `out` from its solution: the continuity preference
+    /// ([`EstimatorConfig::prefer_continuity`]) and the residuals at the reported attitude (on an error the run's
+    /// contents are unspecified). Not inlined, so that its evaluation is never on the stack during the solve.
     #[inline(never)]
     fn finish_run<M: FluxModel<T>>(
         &self,
