@@ -339,6 +339,16 @@ pub struct EstimateEvent {
     pub instructions: u64,
 }
 
+impl EstimateEvent {
+    /// Storage for an event before the first estimate (round 0, no estimate yet).
+    pub const EMPTY: Self = Self {
+        round: 0,
+        t_s: 0.0,
+        result: Err(EstimatorError::NoEstimates),
+        instructions: 0,
+    };
+}
+
 /// What [`run_estimator`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct EstimatorSummary {
@@ -386,15 +396,23 @@ impl TemperatureSink for EstimatorSink<'_, '_> {
 
 /// Runs the real pipeline on the case-2 window: emulated MAX31856 chips → driver → acquisition → `est`, with an
 /// estimate every [`ESTIMATE_EVERY_ROUNDS`] rounds at the channels' aligned time, reported to `report`.
-/// `counter` is the application's instruction (or cycle) counter, read around each estimate.
+/// `counter` is the application's instruction (or cycle) counter, read around each estimate. Each estimate is
+/// written into `event` (the application's storage: an estimate is ≈ 0.8 KB, which a microcontroller keeps in
+/// static RAM rather than on its stack) before it is reported.
 #[inline(never)]
 pub fn run_estimator(
     est: &mut FwEstimator<'_>,
+    event: &mut EstimateEvent,
     counter: &mut dyn FnMut() -> u64,
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> Result<EstimatorSummary, DemoError> {
     let clock = SimClock::new();
-    let mut front_ends = case2_front_ends(&clock)?;
+    // Used in place, not moved out of the result (one 0.5 KB copy less on the stack during the estimates).
+    let mut built = case2_front_ends(&clock);
+    let front_ends = match &mut built {
+        Ok(f) => f,
+        Err(e) => return Err(*e),
+    };
     let mut sink = EstimatorSink {
         estimator: est,
         t0_s: f64::from(Trace::CASE2_WINDOW_START_S),
@@ -406,11 +424,11 @@ pub fn run_estimator(
     let mut delay = SimDelay(&clock);
     let mut clk = &clock;
     for k in 0..WINDOW_ROUNDS {
-        summary.channel_errors += poll(&mut acq, &mut front_ends, &mut clk, &mut delay, &mut sink);
+        summary.channel_errors += poll(&mut acq, front_ends, &mut clk, &mut delay, &mut sink);
         if k % ESTIMATE_EVERY_ROUNDS == 0 && k > 0 {
             if let Some(t) = sink.estimator.aligned_time() {
                 summary.estimates += 1;
-                summary.failed += u32::from(!estimate_at(sink.estimator, k, t, counter, report));
+                summary.failed += u32::from(!estimate_at(sink.estimator, event, k, t, counter, report));
             }
         }
         let next = acq.next_due_us().unwrap_or(0);
@@ -462,25 +480,23 @@ fn poll<F: ThermocoupleFrontEnd, C: MonotonicClock, D: DelayNs, S: TemperatureSi
         .map_or(0, |round| round.results.iter().filter(|r| r.is_err()).count() as u32)
 }
 
-/// One estimate at `t_s`, with the instructions it took by `counter`, reported to `report`; whether it
-/// succeeded. Not inlined (see [`poll`]), and the event lives only in this frame.
+/// One estimate at `t_s` into `event`, with the instructions it took by `counter`, reported to `report`;
+/// whether it succeeded. Not inlined (see [`poll`]).
 #[inline(never)]
 fn estimate_at(
     est: &mut FwEstimator<'_>,
+    event: &mut EstimateEvent,
     round: usize,
     t_s: f64,
     counter: &mut dyn FnMut() -> u64,
     report: &mut dyn FnMut(&EstimateEvent),
 ) -> bool {
+    event.round = round;
+    event.t_s = t_s;
     let c0 = counter();
-    let mut event = EstimateEvent {
-        round,
-        t_s,
-        result: est.estimate(t_s),
-        instructions: 0,
-    };
+    est.estimate_into(t_s, &mut event.result);
     event.instructions = counter().saturating_sub(c0);
-    report(&event);
+    report(event);
     event.result.is_ok()
 }
 

@@ -25,7 +25,7 @@ fn host_run() -> (Vec<String>, Vec<EstimateEvent>, demo::EstimatorSummary) {
     let est = &mut demo::case2_estimator(&mut slots).unwrap();
     let mut lines = Vec::new();
     let mut events = Vec::new();
-    let summary = demo::run_estimator(est, &mut || 0, &mut |e| {
+    let summary = demo::run_estimator(est, &mut EstimateEvent::EMPTY, &mut || 0, &mut |e| {
         let mut s = String::new();
         demo::write_estimate_line(&mut s, e).unwrap();
         lines.push(s);

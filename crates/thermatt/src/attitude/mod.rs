@@ -30,8 +30,8 @@ pub use model::PlateModel;
 pub use noise::{Loss, NoiseModel};
 pub use problem::{Evaluation, FluxModel, Observability, Problem, MAX_SENSORS};
 pub use restarts::{
-    qualify, solve, solve_faithful, Candidate, Policy, RestartConfig, Solution, IRLS_WEIGHT_TOLERANCE, MAX_CANDIDATES,
-    MAX_IRLS_PASSES,
+    qualify, solve, solve_faithful, solve_faithful_into, Candidate, Policy, RestartConfig, Solution,
+    IRLS_WEIGHT_TOLERANCE, MAX_CANDIDATES, MAX_IRLS_PASSES,
 };
 pub use window::{Frame, Motion, Window, WindowConfig, WindowEpoch, WindowError, WindowFit, MAX_EPOCHS};
 

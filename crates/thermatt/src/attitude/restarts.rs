@@ -26,7 +26,7 @@
 //! error there, and with M − n = 3 degrees of freedom σ̂ is uncertain by a factor of about 2: the calibrated verdict
 //! is the weighted one.
 
-use super::confidence::{assess, ConfidenceConfig, Verdict};
+use super::confidence::{assess, ConfidenceConfig, Doubt, Verdict};
 use super::descent::{descend, Descent, DescentConfig, StopReason};
 use super::information::{Bound, Information};
 use super::init::{initial_attitude, InitConfig};
@@ -170,6 +170,58 @@ pub struct Solution<T> {
 }
 
 impl<T: RealField + Copy> Solution<T> {
+    /// Storage for a solution not yet solved (for [`solve_faithful_into`]): the zero attitude at zero cost, no
+    /// candidates, no bound, and a verdict that is not confident ([`Doubt::NoBound`]). Not a result: every field
+    /// is overwritten by a successful solve.
+    pub fn unsolved() -> Self {
+        let zero = Attitude {
+            pitch: T::zero(),
+            yaw: T::zero(),
+            roll: T::zero(),
+        };
+        Solution {
+            attitude: zero,
+            cost: T::zero(),
+            quaternion: UnitQuaternion::identity(),
+            best_descent: Descent {
+                attitude: zero,
+                cost: T::zero(),
+                gradient_norm: T::zero(),
+                iterations: 0,
+                evaluations: 0,
+                stop: StopReason::MaxIterations,
+                fallback_steps: 0,
+            },
+            iterations: 0,
+            evaluations: 0,
+            restarts: 0,
+            abandoned: 0,
+            candidates: [None; MAX_CANDIDATES],
+            candidate_count: 0,
+            ambiguous: false,
+            determined: [false; 3],
+            observability: Observability {
+                yaw_observable: false,
+                planet_negligible: false,
+            },
+            initialized: false,
+            fell_back: false,
+            weighted: false,
+            weighted_cost: T::zero(),
+            sigma_hat_w_m2: None,
+            irls_passes: 0,
+            bound: None,
+            verdict: Verdict {
+                confident: false,
+                doubt: Doubt::NoBound,
+                likelihood_ratio: [T::zero(); MAX_CANDIDATES],
+                count: 0,
+                plausible_rivals: 0,
+                cost_per_dof: T::zero(),
+            },
+        }
+    }
+
     /// The valid candidates, best first.
     pub fn candidates(&self) -> impl Iterator<Item = &Candidate<T>> {
         self.candidates.iter().flatten()
@@ -296,19 +348,21 @@ struct Run<'p, 'a, T, M> {
     abandoned: usize,
     irls_passes: usize,
     random_runs: usize,
+    /// The epoch's observability, as the model reported it at the start.
+    observability: Observability,
 }
 
 impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
-    /// A run with nothing descended yet; yaw is held in shadow. Returns whether yaw is free, and the epoch's
-    /// observability.
-    fn start(problem: &'p Problem<'a, T, M>, config: &'p RestartConfig<T>) -> (Self, bool, Observability) {
+    /// A run with nothing descended yet; yaw is held in shadow ([`Run::yaw_free`]). Built in the caller's
+    /// frame: nothing but the run itself is returned, so it is not copied out of a tuple.
+    #[inline(never)]
+    fn start(problem: &'p Problem<'a, T, M>, config: &'p RestartConfig<T>) -> Self {
         let observability = problem.model().observability();
         let mut descent = config.descent;
         if !observability.yaw_observable {
             descent.free[1] = false;
         }
-        let yaw_free = descent.free[1];
-        let run = Run {
+        Run {
             problem,
             config,
             descent,
@@ -321,8 +375,13 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             abandoned: 0,
             irls_passes: 0,
             random_runs: 0,
-        };
-        (run, yaw_free, observability)
+            observability,
+        }
+    }
+
+    /// Whether yaw is free (not held in shadow).
+    fn yaw_free(&self) -> bool {
+        self.descent.free[1]
     }
 
     /// The dissertation's starts: `extra_starts`, then `config.restarts` random ones.
@@ -334,13 +393,9 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
     }
 
     /// The solution: the best descent, the table of distinct minima and the ambiguity flag.
-    fn finish(
-        mut self,
-        yaw_free: bool,
-        observability: Observability,
-        initialized: bool,
-        fell_back: bool,
-    ) -> Result<Solution<T>, AttitudeError> {
+    #[inline(never)]
+    fn finish(mut self, initialized: bool, fell_back: bool, out: &mut Solution<T>) -> Result<(), AttitudeError> {
+        let (yaw_free, observability) = (self.yaw_free(), self.observability);
         let best = self.best.ok_or(AttitudeError::NoStarts)?;
         let mut table = self.table;
         let weighted = self.problem.is_weighted();
@@ -414,7 +469,8 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             None,
             &self.config.confidence,
         );
-        Ok(Solution {
+        // Written in the caller's storage, not returned (one copy less on a microcontroller's stack).
+        *out = Solution {
             attitude: best.attitude,
             cost,
             quaternion: best.attitude.quaternion(),
@@ -436,11 +492,14 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             irls_passes: self.irls_passes,
             bound: None,
             verdict,
-        })
+        };
+        Ok(())
     }
 
     /// The robust refinement: IRLS from each candidate (see the module docs), then a new table of the refined
-    /// minima (merged again within the merge angle), with Σρ(z) as their J_w. Least squares returns at once.
+    /// minima (merged again within the merge angle), with Σρ(z) as their J_w. Least squares returns at once. Not
+    /// inlined: its tables and reweighted problem are on the stack only while it runs, not through the descents.
+    #[inline(never)]
     fn refine_robust(&mut self) -> Result<(), AttitudeError> {
         let loss = self.config.loss;
         if loss == Loss::LeastSquares {
@@ -614,7 +673,8 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
 ) -> Result<Solution<T>, AttitudeError> {
     let prepared = prepare(problem, config)?;
     let problem = &prepared;
-    let (mut run, yaw_free, observability) = Run::start(problem, config);
+    let mut run = Run::start(problem, config);
+    let yaw_free = run.yaw_free();
     let mut fell_back = false;
     let mut initialized = false;
     match config.policy {
@@ -643,7 +703,8 @@ pub fn solve<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     }
     run.top_up(rng)?;
     run.refine_robust()?;
-    let mut solution = run.finish(yaw_free, observability, initialized, fell_back)?;
+    let mut solution = Solution::unsolved();
+    run.finish(initialized, fell_back, &mut solution)?;
     qualify(problem, config, &mut solution)?;
     Ok(solution)
 }
@@ -656,12 +717,65 @@ pub fn solve_faithful<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     extra_starts: &[Attitude<T>],
     rng: &mut R,
 ) -> Result<Solution<T>, AttitudeError> {
+    let mut solution = Solution::unsolved();
+    solve_faithful_into(problem, config, extra_starts, rng, &mut solution)?;
+    Ok(solution)
+}
+
+/// [`solve_faithful`] writing the solution into `out`, the caller's storage (a [`Solution`] is ≈ 0.6 KB in f32,
+/// which a microcontroller keeps out of the solver's stack frames). On an error `out` is unspecified.
+pub fn solve_faithful_into<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    extra_starts: &[Attitude<T>],
+    rng: &mut R,
+    out: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
+    // The unweighted path solves `problem` itself: a prepared copy (σ, weights and scales for MAX_SENSORS rows)
+    // would sit on a microcontroller's stack through every descent.
+    if needs_preparing(problem, config) {
+        solve_faithful_prepared(problem, config, extra_starts, rng, out)
+    } else {
+        validate_config(problem, config)?;
+        faithful_on(problem, config, extra_starts, rng, out)
+    }
+}
+
+/// [`solve_faithful_into`] on the problem weighted by the configuration's noise model. Not inlined: the weighted
+/// copy is in this frame only.
+#[inline(never)]
+fn solve_faithful_prepared<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    extra_starts: &[Attitude<T>],
+    rng: &mut R,
+    out: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
     let prepared = prepare(problem, config)?;
-    let (mut run, yaw_free, observability) = Run::start(&prepared, config);
+    faithful_on(&prepared, config, extra_starts, rng, out)
+}
+
+/// The `Faithful` restarts, the weighted top-up and the robust refinement on a prepared problem.
+fn faithful_on<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    extra_starts: &[Attitude<T>],
+    rng: &mut R,
+    out: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
+    let mut run = Run::start(problem, config);
     run.faithful(extra_starts, rng)?;
     run.top_up(rng)?;
     run.refine_robust()?;
-    run.finish(yaw_free, observability, false, false)
+    run.finish(false, false, out)
+}
+
+/// Whether [`prepare`] would weight `problem` (a noise model on an unweighted problem).
+fn needs_preparing<T: RealField + Copy, M: FluxModel<T>>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+) -> bool {
+    config.noise.is_some() && !problem.is_weighted()
 }
 
 /// The problem a configuration solves: weighted by [`RestartConfig::noise`] unless it is weighted already.
@@ -671,8 +785,6 @@ fn prepare<'a, T: RealField + Copy, M: FluxModel<T>>(
     problem: &Problem<'a, T, M>,
     config: &RestartConfig<T>,
 ) -> Result<Problem<'a, T, M>, AttitudeError> {
-    config.loss.validate()?;
-    config.confidence.validate()?;
     let prepared = match config.noise {
         Some(noise) if !problem.is_weighted() => {
             // Re-check the model's parameters: the fields are public.
@@ -681,6 +793,18 @@ fn prepare<'a, T: RealField + Copy, M: FluxModel<T>>(
         }
         _ => *problem,
     };
+    validate_config(&prepared, config)?;
+    Ok(prepared)
+}
+
+/// The checks of [`prepare`] on a problem that is already as it will be solved: a valid loss and verdict
+/// threshold, and a robust loss only on a weighted problem.
+fn validate_config<T: RealField + Copy, M: FluxModel<T>>(
+    prepared: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+) -> Result<(), AttitudeError> {
+    config.loss.validate()?;
+    config.confidence.validate()?;
     if config.loss != Loss::LeastSquares && !prepared.is_weighted() {
         let value = match config.loss {
             Loss::Huber { k } => super::problem::to_f64(k),
@@ -692,7 +816,7 @@ fn prepare<'a, T: RealField + Copy, M: FluxModel<T>>(
             value,
         });
     }
-    Ok(prepared)
+    Ok(())
 }
 
 /// Puts the Cramér–Rao bound at the best attitude on `solution.bound` and the verdict on `solution.verdict`.

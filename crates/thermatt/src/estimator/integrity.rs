@@ -348,8 +348,37 @@ where
     /// [`Estimator::estimate`] with a fault-injection hook called at each [`Point`]. For test harnesses; flight
     /// code calls [`Estimator::estimate`], which passes [`NoUpset`].
     pub fn estimate_with_upset<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<Estimate<T>, EstimatorError> {
+        let mut out = Err(EstimatorError::NoEstimates);
+        self.estimate_with_upset_into(t_s, upset, &mut out);
+        out
+    }
+
+    /// [`Estimator::estimate_with_upset`] writing the result into `out` (see [`Estimator::estimate_into`]).
+    pub fn estimate_with_upset_into<U: Upset>(
+        &mut self,
+        t_s: f64,
+        upset: &mut U,
+        out: &mut Result<Estimate<T>, EstimatorError>,
+    ) {
         upset.at(Point::Rest, self);
         let protection = self.protection();
+        // One result, written where the caller keeps it: the estimate is not copied out of the run's result and
+        // back (a microcontroller's stack).
+        let mut previous = None;
+        match self.before_runs(t_s, protection) {
+            Ok(()) if protection.dual_execution => self.dual_run(t_s, upset, &mut previous, out),
+            Ok(()) => self.estimate_once(t_s, upset, &mut previous, out),
+            Err(e) => *out = Err(e),
+        }
+        if let Ok(estimate) = out {
+            if let Err(e) = self.after_runs(estimate, previous, protection) {
+                *out = Err(e);
+            }
+        }
+    }
+
+    /// The checks and the one change to the channels before the run(s) of [`Estimator::estimate_with_upset`].
+    fn before_runs(&mut self, t_s: f64, protection: Protection) -> Result<(), EstimatorError> {
         if protection.checksums {
             self.verify()?;
         }
@@ -365,11 +394,16 @@ where
                 self.seal_channel(m);
             }
         }
-        let (estimate, previous) = if protection.dual_execution {
-            self.dual_run(t_s, upset)?
-        } else {
-            self.estimate_once(t_s, upset)?
-        };
+        Ok(())
+    }
+
+    /// The checks after the run(s) of [`Estimator::estimate_with_upset`] and the warm start they leave.
+    fn after_runs(
+        &mut self,
+        estimate: &Estimate<T>,
+        previous: Option<Previous<T>>,
+        protection: Protection,
+    ) -> Result<(), EstimatorError> {
         // After the run(s): an upset of the configuration during the solve shows here; with dual execution the
         // state is checked too (without it, an upset of the state during the run is caught by the next check).
         if protection.checksums {
@@ -380,38 +414,43 @@ where
             }
         }
         if protection.self_check {
-            self.self_check(&estimate)?;
+            self.self_check(estimate)?;
         }
-        self.previous = Some(previous);
+        self.previous = previous;
         if protection.checksums {
             self.seal_core();
         }
-        Ok(estimate)
+        Ok(())
     }
 
     /// Both runs of a dual execution, from the same state and RNG state, compared through the CRC of their
-    /// outputs. Not inlined, so that the second result's frame exists only when dual execution is on.
+    /// outputs; the first run's warm start is written to `previous`. Not inlined, so that the second result's
+    /// frame exists only when dual execution is on.
     #[inline(never)]
-    fn dual_run<U: Upset>(&mut self, t_s: f64, upset: &mut U) -> Result<(Estimate<T>, Previous<T>), EstimatorError> {
+    fn dual_run<U: Upset>(
+        &mut self,
+        t_s: f64,
+        upset: &mut U,
+        previous: &mut Option<Previous<T>>,
+        out: &mut Result<Estimate<T>, EstimatorError>,
+    ) {
         let rng = self.rng.clone();
-        let first = self.estimate_once(t_s, upset);
+        self.estimate_once(t_s, upset, previous, out);
         upset.at(Point::BetweenRuns, self);
         self.rng = rng;
-        let second = self.estimate_once(t_s, upset);
-        match (first, second) {
-            (Ok((a, pa)), Ok((b, _))) => {
-                let (fa, fb) = (fingerprint(&a), fingerprint(&b));
-                if fa != fb {
-                    return Err(EstimatorError::DualMismatch { first: fa, second: fb });
-                }
-                Ok((a, pa))
+        let mut second = Err(EstimatorError::NoEstimates);
+        self.estimate_once(t_s, upset, &mut None, &mut second);
+        let mismatch = match (&*out, &second) {
+            (Ok(a), Ok(b)) => {
+                let (fa, fb) = (fingerprint(a), fingerprint(b));
+                (fa != fb).then_some((fa, fb))
             }
-            (Err(a), Err(b)) if a == b => Err(a),
-            (Ok((a, _)), Err(_)) | (Err(_), Ok((a, _))) => Err(EstimatorError::DualMismatch {
-                first: fingerprint(&a),
-                second: 0,
-            }),
-            (Err(a), Err(_)) => Err(a),
+            // Both failed: the first run's error stands.
+            (Err(_), Err(_)) => None,
+            (Ok(a), Err(_)) | (Err(_), Ok(a)) => Some((fingerprint(a), 0)),
+        };
+        if let Some((first, second)) = mismatch {
+            *out = Err(EstimatorError::DualMismatch { first, second });
         }
     }
 
@@ -442,7 +481,9 @@ where
             }
         }
         let (ctx, _) = self.epoch(e.t_s)?;
-        let Some((plates, n)) = self.plates(e.used) else {
+        let mut selected = None;
+        self.plates(e.used, &mut selected);
+        let Some((plates, n)) = selected else {
             return Err(EstimatorError::NonFiniteOutput);
         };
         let mut measured = [T::zero(); MAX_CHANNELS];

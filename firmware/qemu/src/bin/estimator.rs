@@ -31,13 +31,14 @@ static mut SLOTS: MaybeUninit<ChannelSlots> = MaybeUninit::uninit();
 /// The estimator (provider, configuration, RNG, warm start; ≈ 400 B), also static so that the stack holds only
 /// the work of the run.
 static mut ESTIMATOR: MaybeUninit<FwEstimator<'static>> = MaybeUninit::uninit();
+/// The latest estimate (≈ 0.8 KB): where a flight application keeps its result, in static RAM, not on the stack
+/// (uninitialised, in .bss; written before use).
+static mut EVENT: MaybeUninit<demo::EstimateEvent> = MaybeUninit::uninit();
 
 #[entry]
 fn main() -> ! {
     let mut out = rt::start();
-    let mut line = rt::Line::new();
-
-    rt::calibrate(&mut out, &mut line);
+    calibrate(&mut out);
 
     rt::mark(&mut out, "start");
 
@@ -52,9 +53,25 @@ fn main() -> ! {
     };
     // SAFETY: the only reference to ESTIMATOR, taken once here; a `MaybeUninit` needs no initialisation.
     let est = unsafe { &mut *core::ptr::addr_of_mut!(ESTIMATOR) };
-    phase_estimator(&mut out, &mut line, slots, est);
+    phase_estimator(&mut out, slots, est);
     rt::mark(&mut out, "estimator");
 
+    print_stack(&mut out);
+    rt::pass(&mut out)
+}
+
+/// The instruction counter's calibration lines. Not inlined, and the line buffer lives here: the measurement
+/// scaffolding adds nothing to the stack during the pipeline run.
+#[inline(never)]
+fn calibrate(out: &mut hio::HostStream) {
+    let mut line = rt::Line::new();
+    rt::calibrate(out, &mut line);
+}
+
+/// The painted stack's high-water mark (see `rt.rs`). Not inlined (its line buffer lives here).
+#[inline(never)]
+fn print_stack(out: &mut hio::HostStream) {
+    let mut line = rt::Line::new();
     let (_, size) = rt::stack_high_water();
     let used = rt::peak();
     let _ = write!(
@@ -63,8 +80,7 @@ fn main() -> ! {
         core::mem::size_of::<FwEstimator<'static>>(),
         core::mem::size_of::<ChannelSlots>()
     );
-    line.emit(&mut out);
-    rt::pass(&mut out)
+    line.emit(out);
 }
 
 /// The real pipeline: emulated MAX31856 chips → driver → acquisition → `Estimator<f32>`, one line per estimate
@@ -72,24 +88,28 @@ fn main() -> ! {
 #[inline(never)]
 fn phase_estimator(
     out: &mut hio::HostStream,
-    line: &mut rt::Line,
     slots: &'static mut ChannelSlots,
     slot: &'static mut MaybeUninit<FwEstimator<'static>>,
 ) {
-    let est = match demo::case2_estimator(slots) {
-        Ok(est) => slot.write(est),
-        Err(e) => rt::fail(out, &e),
-    };
+    let est = init_estimator(out, slots, slot);
     rt::mark(out, "estimator_init");
     let mut counter = || rt::ticks() * rt::NS_PER_TICK;
     let (summary, insn) = rt::instructions(|| {
         let mut print = |e: &demo::EstimateEvent| print_estimate(out, e);
-        demo::run_estimator(est, &mut counter, &mut print)
+        // SAFETY: the only reference to EVENT, taken once here (no interrupt handler touches it).
+        let event = unsafe { &mut *core::ptr::addr_of_mut!(EVENT) }.write(demo::EstimateEvent::EMPTY);
+        demo::run_estimator(est, event, &mut counter, &mut print)
     });
-    let summary = match summary {
-        Ok(s) => s,
+    match summary {
+        Ok(s) => print_summary(out, &s, insn),
         Err(e) => rt::fail(out, &e),
-    };
+    }
+}
+
+/// The run's summary line. Not inlined (its line buffer lives here, not in the run's frames).
+#[inline(never)]
+fn print_summary(out: &mut hio::HostStream, summary: &demo::EstimatorSummary, insn: u64) {
+    let mut line = rt::Line::new();
     let _ = write!(
         line,
         "estimator_summary rounds={} missed={} samples={} errors={} rejected={} estimates={} failed={} instructions={}",
@@ -103,6 +123,20 @@ fn phase_estimator(
         insn
     );
     line.emit(out);
+}
+
+/// Builds the estimator into its static slot. Not inlined, so that the construction's result (the estimator by
+/// value, ≈ 0.5 KB) is off the stack during the run.
+#[inline(never)]
+fn init_estimator(
+    out: &mut hio::HostStream,
+    slots: &'static mut ChannelSlots,
+    slot: &'static mut MaybeUninit<FwEstimator<'static>>,
+) -> &'static mut FwEstimator<'static> {
+    match demo::case2_estimator(slots) {
+        Ok(est) => slot.write(est),
+        Err(e) => rt::fail(out, &e),
+    }
 }
 
 /// Prints one estimate line. Not inlined, so that the formatting's stack frames are never live at the same time
