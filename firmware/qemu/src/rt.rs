@@ -127,7 +127,7 @@ pub fn peak() -> u32 {
 }
 
 /// A line buffer for semihosting output.
-pub struct Line(heapless::String<256>);
+pub struct Line(heapless::String<384>);
 
 impl Line {
     /// An empty line.

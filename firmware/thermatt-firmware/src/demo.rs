@@ -20,7 +20,7 @@ use core::fmt;
 
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use thermatt::attitude::{solve_faithful, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
+use thermatt::attitude::{solve_faithful, AttitudeError, Doubt, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::estimator::{
     Channel, EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
@@ -102,6 +102,25 @@ impl fmt::Display for DemoError {
             DemoError::Driver(max31856::Error::Comm(e)) => match *e {},
             DemoError::Estimator(e) => write!(f, "estimator: {e}"),
             DemoError::Channels => f.write_str("front-end array incomplete"),
+        }
+    }
+}
+
+impl DemoError {
+    /// The error's kind, without its values: what a firmware that links no float formatting prints (the host
+    /// run of the same code shows the whole error through `Display`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            DemoError::Ihcp(_) => "ihcp",
+            DemoError::Orbit(_) => "orbit",
+            DemoError::Sun(_) => "sun",
+            DemoError::Epoch(_) => "epoch",
+            DemoError::Flux(_) => "flux",
+            DemoError::Frames(_) => "frames",
+            DemoError::Attitude(_) => "attitude",
+            DemoError::Driver(_) => "MAX31856 driver",
+            DemoError::Estimator(_) => "estimator",
+            DemoError::Channels => "front-end array incomplete",
         }
     }
 }
@@ -500,19 +519,26 @@ fn estimate_at(
     event.result.is_ok()
 }
 
-/// Writes the line the QEMU run prints for an estimate: time, angles (deg), cost, channels used, shadow, which
-/// angles were determined, warm/cold, ambiguity, evaluations; or the error. Floats in `{}` (shortest round trip).
+/// Writes the line the QEMU run prints for an estimate: round; time (ms), angles (millidegrees) and cost
+/// (mW²/m⁴) rounded for reading; channels used, shadow, which angles were determined, warm/cold, ambiguity,
+/// evaluations; the verdict (issue 12: confident or the doubt, and the Cramér–Rao 1σ of each determined angle in
+/// millidegrees, `-` when not determined or there is no bound); then every float exactly, as its IEEE-754 bits
+/// in hex (`bits=t,pitch,yaw,roll,cost,age`), so that the host comparison is bit for bit. Or the error. Integers
+/// and hex only: the firmware links no float formatting.
 pub fn write_estimate_line<W: fmt::Write>(w: &mut W, e: &EstimateEvent) -> fmt::Result {
-    write!(w, "estimate round={} t={}", e.round, e.t_s)?;
+    write!(w, "estimate round={} t_ms={}", e.round, round_i64(e.t_s * 1e3))?;
     match &e.result {
         Ok(x) => {
             let [p, y, r] = x.attitude.to_degrees();
             let det = |b: bool| if b { '1' } else { '0' };
             write!(
                 w,
-                " pitch={p} yaw={y} roll={r} cost={} used={} shadow={} determined={}{}{} start={} ambiguous={} \
-                 evals={} age={}",
-                x.cost,
+                " pitch_mdeg={} yaw_mdeg={} roll_mdeg={} cost_milli={} used={} shadow={} determined={}{}{} start={} \
+                 ambiguous={} evals={}",
+                round_i64(f64::from(p) * 1e3),
+                round_i64(f64::from(y) * 1e3),
+                round_i64(f64::from(r) * 1e3),
+                round_i64(f64::from(x.cost) * 1e3),
                 x.used.0,
                 u8::from(x.in_shadow),
                 det(x.determined[0]),
@@ -524,12 +550,62 @@ pub fn write_estimate_line<W: fmt::Write>(w: &mut W, e: &EstimateEvent) -> fmt::
                 },
                 u8::from(x.ambiguous),
                 x.evaluations,
-                x.data_age_s
+            )?;
+            write_verdict(w, x)?;
+            write!(
+                w,
+                " bits={:016x},{:08x},{:08x},{:08x},{:08x},{:016x}",
+                e.t_s.to_bits(),
+                x.attitude.pitch.to_bits(),
+                x.attitude.yaw.to_bits(),
+                x.attitude.roll.to_bits(),
+                x.cost.to_bits(),
+                x.data_age_s.to_bits()
             )
         }
         Err(EstimatorError::NotEnoughSensors { usable, .. }) => write!(w, " error=not-enough-sensors usable={usable}"),
         Err(EstimatorError::NoEstimates) => w.write_str(" error=no-estimates"),
         Err(_) => w.write_str(" error=other"),
+    }
+}
+
+/// The verdict fields of an estimate line: `confident=1`, or `confident=0 doubt=…`; then `sigma_mdeg=ϑ,ψ,γ`.
+fn write_verdict<W: fmt::Write>(w: &mut W, x: &Estimate<f32>) -> fmt::Result {
+    let v = &x.verdict;
+    write!(w, " confident={}", u8::from(v.confident))?;
+    if !v.confident {
+        let doubt = match v.doubt {
+            Doubt::None => "none",
+            Doubt::NoBound => "no-bound",
+            Doubt::PoorFit => "poor-fit",
+            Doubt::Rival => "rival",
+            Doubt::Imprecise => "imprecise",
+        };
+        write!(w, " doubt={doubt}")?;
+    }
+    w.write_str(" sigma_mdeg=")?;
+    for (k, s) in (0..3)
+        .map(|k| x.bound.as_ref().and_then(|b| b.sigma_rad.get(k).copied().flatten()))
+        .enumerate()
+    {
+        if k > 0 {
+            w.write_char(',')?;
+        }
+        match s {
+            Some(s) => write!(w, "{}", round_i64(f64::from(s).to_degrees() * 1e3))?,
+            None => w.write_char('-')?,
+        }
+    }
+    Ok(())
+}
+
+/// `x` rounded to the nearest integer (half away from zero), saturating; 0 for NaN. For readable integer fields.
+fn round_i64(x: f64) -> i64 {
+    // `as` saturates and maps NaN to 0.
+    if x >= 0.0 {
+        (x + 0.5) as i64
+    } else {
+        (x - 0.5) as i64
     }
 }
 

@@ -791,7 +791,7 @@ where
         let mut measured = [zero; MAX_CHANNELS];
         let mut sigma = [zero; MAX_CHANNELS];
         let mut exclusions: [Option<Exclusion>; MAX_CHANNELS] = [None; MAX_CHANNELS];
-        let mut used = self.align_channels(t_s, newest, &mut measured, &mut sigma, &mut exclusions);
+        let used = self.align_channels(t_s, newest, &mut measured, &mut sigma, &mut exclusions);
 
         upset.at(Point::Aligned, &mut (Reals(&mut measured), Reals(&mut sigma)));
 
@@ -813,64 +813,55 @@ where
             &mut slot,
         )?;
         // A successful solve always fills the slot.
-        let Some(run) = slot.as_mut() else {
+        let Some(run) = slot.as_ref() else {
             return Err(EstimatorError::NonFiniteOutput);
         };
-
-        // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
-        // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
-        if outlier_sigma > 0.0 && used.count() > 3 {
-            let warm_attitude = warm.map(|p| p.attitude);
-            self.outlier_round(
-                ctx,
-                run,
-                &mut used,
-                &measured,
-                &sigma,
-                &mut exclusions,
-                warm_attitude,
-                upset,
-            );
-        }
-
         let start = if warm.is_some() {
             StartKind::Warm
         } else {
             StartKind::Cold
         };
-        self.assemble(
+        let mut sink = Sink {
             t_s,
             newest,
             in_shadow,
             start,
-            run,
-            used,
-            &measured,
-            &sigma,
-            &exclusions,
+            measured: &measured,
+            sigma: &sigma,
             previous,
             out,
-        )
+        };
+        self.assemble(run, used, &exclusions, &mut sink)?;
+
+        // Outlier test: if some residual is far outside its uncertainty, try leaving each channel out once and
+        // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
+        if outlier_sigma > 0.0 && used.count() > 3 {
+            let warm_attitude = warm.map(|p| p.attitude);
+            self.outlier_round(ctx, &mut slot, used, &exclusions, warm_attitude, upset, &mut sink)?;
+        }
+        Ok(())
     }
 
     /// The estimate of a run and the warm start it leaves (into `previous`). Not inlined, so that its temporaries
     /// are off the stack during the solve.
     #[inline(never)]
-    #[allow(clippy::too_many_arguments)]
     fn assemble(
         &self,
-        t_s: f64,
-        newest: f64,
-        in_shadow: bool,
-        start: StartKind,
         run: &Run<T>,
         used: ChannelMask,
-        measured: &[T; MAX_CHANNELS],
-        sigma: &[T; MAX_CHANNELS],
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
-        previous: &mut Option<Previous<T>>,
-        out: &mut Result<Estimate<T>, EstimatorError>,
+        sink: &mut Sink<'_, T>,
     ) -> Result<(), EstimatorError> {
+        let Sink {
+            t_s,
+            newest,
+            in_shadow,
+            start,
+            measured,
+            sigma,
+            ref mut previous,
+            ref mut out,
+        } = *sink;
         let zero = T::zero();
         let sol = &run.solution;
         let attitude = sol.attitude;
@@ -887,13 +878,13 @@ where
                 *slot = r;
             }
         }
-        *previous = Some(Previous {
+        **previous = Some(Previous {
             t_s,
             attitude,
             yaw_determined: sol.determined[1],
         });
         // Built in the caller's storage, not in a local first (one copy less on a microcontroller's stack).
-        *out = Ok(Estimate {
+        **out = Ok(Estimate {
             t_s,
             data_age_s: if newest.is_finite() { newest - t_s } else { 0.0 },
             attitude,
@@ -970,44 +961,45 @@ where
     }
 
     /// The outlier round of [`Estimator::estimate`] (see [`HealthConfig::outlier_sigma`]): when a residual of
-    /// `run` is far outside its uncertainty, re-solves with each used channel left out once and keeps the subset
-    /// whose fit is consistent, marking the channel left out an outlier. Not inlined, so that its re-solves'
-    /// state is on the stack only when the test fires.
+    /// the run in `slot` (already assembled into the sink) is far outside its uncertainty, re-solves with each used
+    /// channel left out once and keeps the subset whose fit is consistent, marking the channel left out an
+    /// outlier. The trials reuse `slot`: the estimate of the run to keep is always in the sink (the caller's
+    /// storage), so a microcontroller's stack holds one run record, not two. Not inlined, so that its state is on
+    /// the stack only when the test fires.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     fn outlier_round<U: Upset>(
         &mut self,
         ctx: &EpochContext<T, Q>,
-        run: &mut Run<T>,
-        used: &mut ChannelMask,
-        measured: &[T; MAX_CHANNELS],
-        sigma: &[T; MAX_CHANNELS],
-        exclusions: &mut [Option<Exclusion>; MAX_CHANNELS],
+        slot: &mut Option<Run<T>>,
+        used: ChannelMask,
+        exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         warm_attitude: Option<Attitude<T>>,
         upset: &mut U,
-    ) {
+        sink: &mut Sink<'_, T>,
+    ) -> Result<(), EstimatorError> {
         let outlier_sigma = self.config.health.outlier_sigma;
-        let (worst, total) = self.worst_z(run, *used, measured, sigma);
+        let (measured, sigma) = (sink.measured, sink.sigma);
+        let Some(run) = slot.as_ref() else {
+            return Ok(());
+        };
+        let (worst, total) = self.worst_z(run, used, measured, sigma);
         let k2 = outlier_sigma * outlier_sigma;
         if !(worst > outlier_sigma || total > k2) {
-            return;
+            return Ok(());
         }
         let starts = [warm_attitude.unwrap_or(run.solution_attitude), run.solution_attitude];
-        // One run record only, the trial's: a best trial that passes the acceptance test below replaces `run` at
-        // once. Any later best has a smaller normalised cost and passes too, so this keeps the same subset as
-        // holding the best apart and testing it at the end (a microcontroller's stack holds no further copies).
-        let mut slot = None;
+        // A best trial that passes the acceptance test below is assembled into the sink at once. Any later best
+        // has a smaller normalised cost and passes too, so this keeps the same subset as holding the best apart
+        // and testing it at the end.
         let (mut descents, mut evaluations) = (run.descents, run.evaluations);
         let mut best: Option<(usize, f64)> = None;
-        let mut taken: Option<usize> = None;
         for m in (0..self.count).filter(|&m| used.contains(m)) {
-            let mut fewer = *used;
+            let mut fewer = used;
             fewer.0 &= !(1u16 << m);
             // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
             if self
-                .solve_subset(
-                    ctx, fewer, measured, sigma, exclusions, &starts, false, upset, &mut slot,
-                )
+                .solve_subset(ctx, fewer, measured, sigma, exclusions, &starts, false, upset, slot)
                 .is_err()
             {
                 continue;
@@ -1023,19 +1015,20 @@ where
                 // Accept only a clear improvement: the rest fits within its uncertainty and the normalised cost
                 // falls fourfold.
                 if t2 * 4.0 < total {
-                    *run = *r2;
-                    taken = Some(m);
+                    let mut marked = *exclusions;
+                    if let Some(e) = marked.get_mut(m) {
+                        *e = Some(Exclusion::Outlier);
+                    }
+                    self.assemble(r2, fewer, &marked, sink)?;
                 }
             }
         }
-        run.descents = descents;
-        run.evaluations = evaluations;
-        if let Some(m) = taken {
-            used.0 &= !(1u16 << m);
-            if let Some(e) = exclusions.get_mut(m) {
-                *e = Some(Exclusion::Outlier);
-            }
+        // The kept estimate counts the work of every trial.
+        if let Ok(e) = sink.out {
+            e.descents = descents;
+            e.evaluations = evaluations;
         }
+        Ok(())
     }
 
     /// The largest normalised residual |r_m| / s_m of a run over the channels in `mask` and the sum of their
@@ -1185,7 +1178,7 @@ where
                 let solved = solve_faithful_into(problem, &cfg, starts, &mut self.rng, &mut run.solution);
                 // The bound and verdict (issue 12) need the eigen-solver, which a small firmware leaves out.
                 #[cfg(feature = "confidence")]
-                let solved = solved.and_then(|()| qualify(problem, &cfg, &mut run.solution));
+                let solved = solved.and_then(|()| qualify_solution(problem, &cfg, &mut run.solution));
                 solved
             }
             #[cfg(feature = "smart-policy")]
@@ -1274,6 +1267,31 @@ where
     pub fn estimate_into(&mut self, t_s: f64, out: &mut Result<Estimate<T>, EstimatorError>) {
         self.estimate_with_upset_into(t_s, &mut NoUpset, out);
     }
+}
+
+/// [`qualify`] in its own frame: its evaluation and information matrix are on the stack only after the solve,
+/// not through the descents (a microcontroller's stack).
+#[cfg(feature = "confidence")]
+#[inline(never)]
+fn qualify_solution<T: RealField + Copy, M: FluxModel<T>>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    solution: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
+    qualify(problem, config, solution)
+}
+
+/// Where an estimate goes: the epoch's facts that every estimate of it shares, the aligned inputs, and the
+/// caller's storage for the estimate and the warm start it leaves.
+struct Sink<'a, T> {
+    t_s: f64,
+    newest: f64,
+    in_shadow: bool,
+    start: StartKind,
+    measured: &'a [T; MAX_CHANNELS],
+    sigma: &'a [T; MAX_CHANNELS],
+    previous: &'a mut Option<Previous<T>>,
+    out: &'a mut Result<Estimate<T>, EstimatorError>,
 }
 
 /// An empty run in `out`, ready for the solver to write into. Not inlined: the run's temporary is on the stack

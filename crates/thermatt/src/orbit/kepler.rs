@@ -71,7 +71,8 @@ fn solve_kepler(mean_anomaly_rad: f64, eccentricity: f64) -> Result<(f64, u32), 
     // [0, π] and g(E*) = E*, so E₀ = g(hi) ≥ E*: the start lies right of the root. f is convex there
     // (f″ = e sin E ≥ 0), so Newton from the right decreases monotonically onto the root and never leaves the
     // bracket; the bisection branch below is a guard only.
-    let mut ecc = (x + e * libm::sin(hi)).clamp(lo, hi);
+    // max/min, not `clamp`: the bracket is ordered (x ≤ π), and `clamp` would link a panic for an unordered one.
+    let mut ecc = (x + e * libm::sin(hi)).max(lo).min(hi);
     for iteration in 1..=KEPLER_MAX_ITERATIONS {
         let (s, c) = libm::sincos(ecc);
         let f = ecc - e * s - x; // f(E) = E − e sin E − M

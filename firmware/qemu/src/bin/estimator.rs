@@ -102,7 +102,7 @@ fn phase_estimator(
     });
     match summary {
         Ok(s) => print_summary(out, &s, insn),
-        Err(e) => rt::fail(out, &e),
+        Err(e) => rt::fail(out, &e.kind()),
     }
 }
 
@@ -135,7 +135,7 @@ fn init_estimator(
 ) -> &'static mut FwEstimator<'static> {
     match demo::case2_estimator(slots) {
         Ok(est) => slot.write(est),
-        Err(e) => rt::fail(out, &e),
+        Err(e) => rt::fail(out, &e.kind()),
     }
 }
 
