@@ -397,7 +397,6 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
     fn finish(mut self, initialized: bool, fell_back: bool, out: &mut Solution<T>) -> Result<(), AttitudeError> {
         let (yaw_free, observability) = (self.yaw_free(), self.observability);
         let best = self.best.ok_or(AttitudeError::NoStarts)?;
-        let mut table = self.table;
         let weighted = self.problem.is_weighted();
         let sensors = self.problem.sensor_count();
         let determined = if yaw_free { 3 } else { 2 };
@@ -405,7 +404,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
         let mut cost = best.cost;
         if weighted {
             // The objective was J_w (or Σρ after IRLS); the unweighted J in W²/m⁴ from one evaluation each.
-            for c in table.slots.iter_mut().flatten() {
+            for c in self.table.slots.iter_mut().flatten() {
                 let e = self.problem.evaluate(&c.attitude)?;
                 self.evaluations += 1;
                 c.cost = e
@@ -414,7 +413,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
                     .zip(self.problem.measured())
                     .fold(T::zero(), |a, (&q, &m)| a + (q - m) * (q - m));
             }
-            if let Some(Some(first)) = table.slots.first() {
+            if let Some(Some(first)) = self.table.slots.first() {
                 cost = first.cost;
             }
         } else if sensors > determined {
@@ -424,26 +423,27 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             let s2 = (best.cost / dof).max(T::default_epsilon() * mean_square);
             if s2 > T::zero() && s2.is_finite() {
                 sigma_hat = Some(s2.sqrt());
-                for c in table.slots.iter_mut().flatten() {
+                for c in self.table.slots.iter_mut().flatten() {
                     c.weighted_cost = c.cost / s2;
                 }
             }
         }
-        let best_w = table
+        let best_w = self
+            .table
             .slots
             .first()
             .copied()
             .flatten()
             .map_or(best.cost, |c| c.weighted_cost);
         let half: T = convert(0.5);
-        for c in table.slots.iter_mut().flatten() {
+        for c in self.table.slots.iter_mut().flatten() {
             let d = (c.weighted_cost - best_w).max(T::zero());
             c.likelihood_ratio = if d.is_finite() { (-d * half).exp() } else { T::zero() };
         }
         let distinct = |c: &&Candidate<T>| c.attitude.rotation_angle_to(&best.attitude) > self.config.merge_angle_rad;
         let ambiguous = if weighted {
             let min = self.config.confidence.min_likelihood_ratio;
-            table
+            self.table
                 .slots
                 .iter()
                 .flatten()
@@ -451,7 +451,7 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
                 .any(|c| c.likelihood_ratio >= min)
         } else {
             let threshold = self.config.ambiguity_ratio * best.cost + self.floor;
-            table
+            self.table
                 .slots
                 .iter()
                 .flatten()
@@ -459,11 +459,11 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
                 .any(|c| c.cost <= threshold)
         };
         let mut costs = [T::zero(); MAX_CANDIDATES];
-        for (slot, c) in costs.iter_mut().zip(table.slots.iter().flatten()) {
+        for (slot, c) in costs.iter_mut().zip(self.table.slots.iter().flatten()) {
             *slot = c.weighted_cost;
         }
         let verdict = assess(
-            costs.get(..table.len).unwrap_or(&[]),
+            costs.get(..self.table.len).unwrap_or(&[]),
             sensors,
             determined,
             None,
@@ -479,8 +479,8 @@ impl<'p, 'a, T: RealField + Copy, M: FluxModel<T>> Run<'p, 'a, T, M> {
             evaluations: self.evaluations,
             restarts: self.runs,
             abandoned: self.abandoned,
-            candidates: table.slots,
-            candidate_count: table.len,
+            candidates: self.table.slots,
+            candidate_count: self.table.len,
             ambiguous,
             determined: [true, yaw_free, true],
             observability,
@@ -831,7 +831,34 @@ pub fn qualify<T: RealField + Copy, M: FluxModel<T>>(
     config: &RestartConfig<T>,
     solution: &mut Solution<T>,
 ) -> Result<(), AttitudeError> {
+    // As in `solve_faithful_into`: no prepared copy of an unweighted problem on a microcontroller's stack.
+    if needs_preparing(problem, config) {
+        qualify_prepared(problem, config, solution)
+    } else {
+        validate_config(problem, config)?;
+        qualify_on(problem, config, solution)
+    }
+}
+
+/// [`qualify`] on the problem weighted by the configuration's noise model (the copy is in this frame only).
+#[inline(never)]
+fn qualify_prepared<T: RealField + Copy, M: FluxModel<T>>(
+    problem: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    solution: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
     let p = prepare(problem, config)?;
+    qualify_on(&p, config, solution)
+}
+
+/// The bound and verdict of [`qualify`] on the problem as solved. Not inlined: its evaluation record and
+/// information matrix are on the stack only while it runs.
+#[inline(never)]
+fn qualify_on<T: RealField + Copy, M: FluxModel<T>>(
+    p: &Problem<'_, T, M>,
+    config: &RestartConfig<T>,
+    solution: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
     let e = p.evaluate(&solution.attitude)?;
     solution.evaluations += 1;
     let mut info = Information::new();
