@@ -10,7 +10,7 @@
 //! the shadow entry at 1300 s, where the inverse solvers' window straddles the step; those are reported, not
 //! bounded (the 200 s shadow arc has only ≈ 18 estimates, so two transition estimates would be its p95).
 //!
-//! Target against host: the same f32 code and `libm`; the printed lines (shortest round-trip floats) must be
+//! Target against host: the same f32 code and `libm`; the printed lines (every float as its IEEE-754 bits) must be
 //! identical, instruction counts aside.
 #![cfg(all(not(target_os = "none"), feature = "emulator"))]
 
@@ -25,7 +25,8 @@ fn host_run() -> (Vec<String>, Vec<EstimateEvent>, demo::EstimatorSummary) {
     let est = &mut demo::case2_estimator(&mut slots).unwrap();
     let mut lines = Vec::new();
     let mut events = Vec::new();
-    let summary = demo::run_estimator(est, &mut EstimateEvent::EMPTY, &mut || 0, &mut |e| {
+    let mut event = EstimateEvent::EMPTY;
+    let summary = demo::run_estimator(est, &mut event, &mut || 0, &mut |e| {
         let mut s = String::new();
         demo::write_estimate_line(&mut s, e).unwrap();
         lines.push(s);
@@ -126,4 +127,45 @@ fn qemu_estimates_match_the_host_run() {
         host.len(),
         events.len()
     );
+}
+
+/// The verdict the firmware prints (issue 12) on the same host run: no estimate is marked confident and wrong
+/// (error > 5 × its predicted total 1σ, or > 20°: the issue's definition; the error is the rotation angle in
+/// sunlight and the nadir angle in shadow, where yaw is held), the shadow-entry transients with errors of tens of
+/// degrees are among the not-confident ones, and the flag is not simply off (most estimates of this clean pass are
+/// confident). The firmware's estimator is unweighted (no noise model, so no 100-descent top-up in a warm
+/// estimate): its bound uses σ̂ from the residual, and with no random restarts a warm estimate's table holds one
+/// minimum, so its verdict rests on the fit and the bound, not on rivals.
+#[test]
+fn the_verdict_never_vouches_for_a_wrong_estimate() {
+    let (_, events, _) = host_run();
+    let [p, y, r] = demo::PASS_TRUTH_DEG.map(f64::from);
+    let truth = Attitude::<f64>::from_degrees(p, y, r).unwrap();
+    let (mut confident, mut solved, mut flagged_large) = (0, 0, 0);
+    for e in &events {
+        let Ok(x) = &e.result else { continue };
+        solved += 1;
+        let [ep, ey, er] = x.attitude.to_degrees().map(f64::from);
+        let est = Attitude::<f64>::from_degrees(ep, ey, er).unwrap();
+        let err = if x.in_shadow {
+            nadir_error_deg(&est, &truth)
+        } else {
+            est.rotation_angle_to(&truth).to_degrees()
+        };
+        if x.verdict.confident {
+            confident += 1;
+            let sigma = x.bound.expect("a confident estimate has a bound").total_sigma_rad;
+            let sigma_deg = f64::from(sigma).to_degrees();
+            assert!(
+                err <= 20.0 && err <= 5.0 * sigma_deg,
+                "confident and wrong at {}: error {err:.2}°, predicted 1σ {sigma_deg:.2}°",
+                e.t_s
+            );
+        } else if err > 20.0 {
+            flagged_large += 1;
+        }
+    }
+    println!("verdict: {confident} of {solved} estimates confident; {flagged_large} not confident with error > 20°");
+    assert!(flagged_large >= 1, "the shadow-entry transients should be flagged");
+    assert!(2 * confident > solved, "{confident} of {solved} confident");
 }

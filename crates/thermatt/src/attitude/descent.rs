@@ -20,7 +20,7 @@
 //! with [`StopReason::Singular`]. After a fall-back
 //! the conjugate direction restarts from the gradient. Every loop is bounded.
 
-use super::problem::{Evaluation, FluxModel, Problem, MAX_SENSORS};
+use super::problem::{Evaluation, FluxModel, Problem};
 use super::AttitudeError;
 use crate::frames::Attitude;
 use nalgebra::{convert, Matrix3, RealField, Vector3};
@@ -235,18 +235,6 @@ fn moved<T: RealField + Copy>(
     Ok(x)
 }
 
-/// An all-zero evaluation record, filled by [`Problem::evaluate_into`].
-fn blank<T: RealField + Copy>() -> Evaluation<T> {
-    Evaluation {
-        count: 0,
-        flux: [T::zero(); MAX_SENSORS],
-        residual: [T::zero(); MAX_SENSORS],
-        jacobian: [[T::zero(); 3]; MAX_SENSORS],
-        cost: T::zero(),
-        gradient: Vector3::zeros(),
-    }
-}
-
 /// Runs one descent from `start`.
 ///
 /// The start is reduced into the definition ranges first. Model errors propagate; a non-finite model value at a
@@ -260,9 +248,9 @@ pub fn descend<T: RealField + Copy, M: FluxModel<T>>(
     let mut x = start.reduced();
     // Two evaluation records only: the current point's and the trial's, swapped on acceptance (a
     // microcontroller's stack holds no further copies).
-    let mut current = blank();
+    let mut current = Evaluation::empty();
     problem.evaluate_into(&x, &mut current)?;
-    let mut scratch = blank();
+    let mut scratch = Evaluation::empty();
     let (mut ev, mut te) = (&mut current, &mut scratch);
     let mut evaluations = 1usize;
     let mut g = masked(ev.gradient, free);

@@ -72,6 +72,20 @@ pub struct Evaluation<T> {
     pub gradient: Vector3<T>,
 }
 
+impl<T: RealField + Copy> Evaluation<T> {
+    /// An all-zero record, for [`Problem::evaluate_into`] to fill.
+    pub fn empty() -> Self {
+        Evaluation {
+            count: 0,
+            flux: [T::zero(); MAX_SENSORS],
+            residual: [T::zero(); MAX_SENSORS],
+            jacobian: [[T::zero(); 3]; MAX_SENSORS],
+            cost: T::zero(),
+            gradient: Vector3::zeros(),
+        }
+    }
+}
+
 /// The problem: a flux model and the measured absorbed fluxes.
 #[derive(Debug)]
 pub struct Problem<'a, T, M> {
@@ -244,14 +258,7 @@ impl<'a, T: RealField + Copy, M: FluxModel<T>> Problem<'a, T, M> {
 
     /// Evaluates residuals, J and ∇J at an attitude.
     pub fn evaluate(&self, attitude: &Attitude<T>) -> Result<Evaluation<T>, AttitudeError> {
-        let mut e = Evaluation {
-            count: self.count,
-            flux: [T::zero(); MAX_SENSORS],
-            residual: [T::zero(); MAX_SENSORS],
-            jacobian: [[T::zero(); 3]; MAX_SENSORS],
-            cost: T::zero(),
-            gradient: Vector3::zeros(),
-        };
+        let mut e = Evaluation::empty();
         self.evaluate_into(attitude, &mut e)?;
         Ok(e)
     }

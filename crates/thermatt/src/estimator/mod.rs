@@ -173,13 +173,22 @@ pub struct HealthConfig {
     /// the subset that fits within `outlier_sigma` with the lowest Σ z² is kept if that is at least four times
     /// lower, and the channel left out is marked an outlier (0 disables).
     pub outlier_sigma: f64,
-    /// Relative model uncertainty in the outlier test.
+    /// Relative model uncertainty in the outlier test (and in the bound of an unweighted fit, see
+    /// [`Estimate::bound`]).
     pub model_rel: f64,
-    /// Absolute model uncertainty in the outlier test (W/m²).
+    /// Absolute model uncertainty in the outlier test (W/m²; and in the bound of an unweighted fit).
     pub model_floor_w_m2: f64,
 }
 
 impl HealthConfig {
+    /// s_m (W/m²), a channel's flux uncertainty: its inverse solver's σ_q and the model allowance in quadrature,
+    /// s_m² = σ_q² + (model_rel · q_m)² + model_floor² (the outlier test's normalisation).
+    pub fn channel_sigma_w_m2(&self, measured_w_m2: f64, solver_sigma_w_m2: f64) -> f64 {
+        let (rel, floor) = (self.model_rel * measured_w_m2, self.model_floor_w_m2);
+        let s = solver_sigma_w_m2;
+        libm::sqrt(s * s + rel * rel + floor * floor)
+    }
+
     /// Defaults for a nominal sampling interval `dt_s` and `future_steps` r of the inverse solver: stuck after 10
     /// samples, stale after 5 Δt, recovery after 5 good samples, warm-up 2 (2r + 1) Δt, hold ½ Δt, interpolate
     /// across at most 3 Δt, outliers at 6 s_m with 5 % and 5 W/m² model uncertainty.
@@ -1046,9 +1055,7 @@ where
             let r = run.residuals.get(k).copied().map(to_f64).unwrap_or(0.0);
             let q = measured.get(m).copied().map(to_f64).unwrap_or(0.0);
             let s = sigma.get(m).copied().map(to_f64).unwrap_or(0.0);
-            let (rel, floor) = (h.model_rel * q, h.model_floor_w_m2);
-            let sm = libm::sqrt(s * s + rel * rel + floor * floor);
-            let z = libm::fabs(r) / sm;
+            let z = libm::fabs(r) / h.channel_sigma_w_m2(q, s);
             worst = worst.max(z);
             total += z * z;
         }
@@ -1111,16 +1118,19 @@ where
             });
         }
         let mut q = [T::zero(); MAX_CHANNELS];
-        // σ_m of the weighted fit (issue 12): the noise model combined with the inverse solver's own σ_q.
+        // σ_m (issue 12): with a noise model, the model combined with the inverse solver's own σ_q, for the
+        // weighted fit and its bound; without one, the channel uncertainty of the outlier test, for the bound and
+        // verdict of the unweighted fit.
         let mut s = [T::one(); MAX_CHANNELS];
         let mut k = 0usize;
         for (m, (&v, &sq)) in measured.iter().zip(sigma).enumerate().take(self.count) {
             if mask.contains(m) {
                 if let (Some(slot), Some(ss)) = (q.get_mut(k), s.get_mut(k)) {
                     *slot = v;
-                    if let Some(noise) = self.config.solver.noise {
-                        *ss = noise.sigma_with(v, sq);
-                    }
+                    *ss = match self.config.solver.noise {
+                        Some(noise) => noise.sigma_with(v, sq),
+                        None => nalgebra::convert(self.config.health.channel_sigma_w_m2(to_f64(v), to_f64(sq))),
+                    };
                 }
                 k += 1;
             }
@@ -1132,12 +1142,10 @@ where
         let model = integrity::Hooked::new(&plain, upset);
         // Each problem is built in the frame that uses it (a problem carries σ, weights and scales for
         // MAX_SENSORS rows: a microcontroller's stack holds one at a time).
-        let sigma = if self.config.solver.noise.is_some() {
-            s.get(..n)
-        } else {
-            None
+        let Some(s) = s.get(..n) else {
+            return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };
-        self.solve_problem(&model, q, sigma, starts, cold, out)?;
+        self.solve_problem(&model, q, s, starts, cold, out)?;
         self.finish_run(&model, q, starts, n, out)
     }
 
@@ -1146,18 +1154,21 @@ where
     /// [`Estimator::finish_run`]). Not inlined, so that the problem and the solver configuration's copy are on
     /// the stack only during the solve.
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     fn solve_problem<M: FluxModel<T>>(
         &mut self,
         model: &M,
         measured: &[T],
-        sigma: Option<&[T]>,
+        sigma: &[T],
         starts: &[Attitude<T>],
         cold: bool,
         out: &mut Option<Run<T>>,
     ) -> Result<(), EstimatorError> {
-        let problem = match sigma {
-            Some(s) => Problem::with_noise(model, measured, s),
-            None => Problem::new(model, measured),
+        let weighted = self.config.solver.noise.is_some();
+        let problem = if weighted {
+            Problem::with_noise(model, measured, sigma)
+        } else {
+            Problem::new(model, measured)
         }
         .map_err(EstimatorError::Attitude)?;
         let problem = &problem;
@@ -1178,7 +1189,13 @@ where
                 let solved = solve_faithful_into(problem, &cfg, starts, &mut self.rng, &mut run.solution);
                 // The bound and verdict (issue 12) need the eigen-solver, which a small firmware leaves out.
                 #[cfg(feature = "confidence")]
-                let solved = solved.and_then(|()| qualify_solution(problem, &cfg, &mut run.solution));
+                let solved = solved.and_then(|()| {
+                    if weighted {
+                        qualify_solution(problem, &cfg, &mut run.solution)
+                    } else {
+                        qualify_under(model, measured, sigma, &cfg, &mut run.solution)
+                    }
+                });
                 solved
             }
             #[cfg(feature = "smart-policy")]
@@ -1292,6 +1309,45 @@ struct Sink<'a, T> {
     sigma: &'a [T; MAX_CHANNELS],
     previous: &'a mut Option<Previous<T>>,
     out: &'a mut Result<Estimate<T>, EstimatorError>,
+}
+
+/// The bound and verdict of an unweighted solution under the per-channel uncertainty `sigma` (W/m², one per
+/// measurement): every candidate's J_w = Σ (r_m/σ_m)² is recomputed under `sigma` (best first, as the solver
+/// ranked them), then [`qualify`] on the problem weighted by `sigma`. σ̂ from the residual would have only M − n
+/// degrees of freedom (3 for six sensors): too unsteady to vouch for an estimate, and blind to the model's
+/// systematic errors, which `sigma`'s model allowance carries. A `sigma` that cannot weight (a zero entry, with a
+/// zero model floor) leaves the residual's σ̂. Not inlined (its records are off the stack during the descents).
+#[cfg(feature = "confidence")]
+#[inline(never)]
+fn qualify_under<T: RealField + Copy, M: FluxModel<T>>(
+    model: &M,
+    measured: &[T],
+    sigma: &[T],
+    config: &RestartConfig<T>,
+    solution: &mut Solution<T>,
+) -> Result<(), AttitudeError> {
+    let Ok(weighted) = Problem::with_noise(model, measured, sigma) else {
+        return match Problem::new(model, measured) {
+            Ok(plain) => qualify(&plain, config, solution),
+            Err(e) => Err(e),
+        };
+    };
+    let mut evaluation = crate::attitude::Evaluation::empty();
+    for c in solution.candidates.iter_mut().flatten() {
+        weighted.evaluate_into(&c.attitude, &mut evaluation)?;
+        c.weighted_cost = evaluation.cost;
+    }
+    solution.evaluations += solution.candidate_count;
+    qualify(&weighted, config, solution)?;
+    for (c, &lr) in solution
+        .candidates
+        .iter_mut()
+        .flatten()
+        .zip(solution.verdict.likelihood_ratio.iter())
+    {
+        c.likelihood_ratio = lr;
+    }
+    Ok(())
 }
 
 /// An empty run in `out`, ready for the solver to write into. Not inlined: the run's temporary is on the stack
