@@ -182,7 +182,8 @@ fn result_of(e: &Estimate<Real>) -> thermatt_result {
         t_s: e.t_s,
         data_age_s: e.data_age_s,
         warm_start: matches!(e.start, thermatt::estimator::StartKind::Warm),
-        // The pipeline's fit is unweighted (σ̂ from the residual); the verdict is assessed on every estimate.
+        // The pipeline's fit is unweighted; its bound and verdict use each channel's σ_q with the model
+        // allowance (`HealthConfig::channel_sigma_w_m2`), assessed on every estimate.
         confidence: crate::context::confidence_parts(
             &e.verdict,
             e.bound.as_ref(),

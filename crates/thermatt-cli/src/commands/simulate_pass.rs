@@ -166,11 +166,22 @@ impl PassFile {
     /// Parses and checks pass-file text (what [`PassFile::load`] does after reading the file).
     pub fn parse(text: &str) -> Result<Self, CommandError> {
         let p: PassFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        if !(p.duration_s > 0.0 && p.duration_s.is_finite() && p.sample_interval_s > 0.0) {
-            return Err(err("duration_s and sample_interval_s must be positive"));
+        let positive = |x: f64| x > 0.0 && x.is_finite();
+        if !positive(p.duration_s) {
+            return Err(err(format!("duration_s must be positive and finite, got {}", p.duration_s)));
         }
-        if !(p.noise.sigma_c >= 0.0 && p.noise.quantum_c >= 0.0) {
-            return Err(err("[noise] sigma_c and quantum_c must be non-negative"));
+        if !positive(p.sample_interval_s) {
+            return Err(err(format!(
+                "sample_interval_s must be positive and finite, got {}",
+                p.sample_interval_s
+            )));
+        }
+        let non_negative = |x: f64| x >= 0.0 && x.is_finite();
+        if !(non_negative(p.noise.sigma_c) && non_negative(p.noise.quantum_c)) {
+            return Err(err(format!(
+                "[noise] sigma_c and quantum_c must be non-negative and finite, got {} and {}",
+                p.noise.sigma_c, p.noise.quantum_c
+            )));
         }
         Ok(p)
     }
@@ -515,4 +526,32 @@ pub fn run(args: &SimulatePassArgs) -> Result<(), CommandError> {
         args.output.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PassFile;
+
+    const CASE2: &str = include_str!("../../../../fixtures/passes/case2-orbit.toml");
+
+    #[test]
+    fn the_fixture_parses() {
+        assert!(PassFile::parse(CASE2).is_ok());
+    }
+
+    /// An infinite sampling interval or noise (TOML `inf`, found by the fuzzer) is refused with the value, not
+    /// passed on to a simulation that would never sample or an inverse solver with an infinite σ.
+    #[test]
+    fn non_finite_interval_and_noise_are_refused() {
+        for (from, to, what) in [
+            ("sample_interval_s = 1.0", "sample_interval_s = inf", "sample_interval_s"),
+            ("sample_interval_s = 1.0", "sample_interval_s = nan", "sample_interval_s"),
+            ("sigma_c = 0.05", "sigma_c = inf", "sigma_c"),
+        ] {
+            assert!(CASE2.contains(from), "{from}");
+            let text = CASE2.replacen(from, to, 1);
+            let e = PassFile::parse(&text).err().map(|e| e.0).unwrap_or_default();
+            assert!(e.contains(what) && (e.contains("inf") || e.contains("NaN")), "{to}: {e}");
+        }
+    }
 }

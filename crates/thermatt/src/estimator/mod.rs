@@ -330,7 +330,9 @@ pub struct Estimate<T> {
     pub evaluations: usize,
     /// The Cramér–Rao bound at the lowest-J candidate (issue 12; see [`crate::attitude::qualify`]). With
     /// [`EstimatorConfig::solver`]`.noise` set the fit is weighted by σ_m = the noise model combined with each
-    /// channel's σ_q ([`crate::attitude::NoiseModel::sigma_with`]); otherwise σ̂ comes from the residual.
+    /// channel's σ_q ([`crate::attitude::NoiseModel::sigma_with`]); otherwise the fit is unweighted and its bound
+    /// and verdict use each channel's uncertainty s_m ([`HealthConfig::channel_sigma_w_m2`]: σ_q with the model
+    /// allowance of the outlier test), not σ̂ from the residual.
     pub bound: Option<crate::attitude::Bound<T>>,
     /// The verdict at the lowest-J candidate ([`crate::attitude::Verdict`]).
     pub verdict: crate::attitude::Verdict<T>,
