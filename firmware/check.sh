@@ -17,7 +17,7 @@ cargo clippy -p thermatt-firmware --features defmt --locked -- -D warnings
 cargo clippy -p thermatt-firmware --features emulator --locked -- -D warnings
 step "host tests of the library ($HOST)"
 cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked
-step "build the QEMU binaries (thermatt-qemu, thermatt-qemu-estimator, thermatt-qemu-policy)"
+step "build the QEMU binaries (thermatt-qemu, thermatt-qemu-estimator, thermatt-qemu-policy, thermatt-qemu-confidence)"
 cargo build -p thermatt-qemu --release --locked
 BIN="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release"
 qemu() {
@@ -39,6 +39,12 @@ THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --t
 step "solver policies on the M4F (Smart against Faithful; a measurement, not held to the budget)"
 qemu thermatt-qemu-policy
 POLICY_LOG="$CARGO_TARGET_DIR/thermatt-qemu-policy.log"
+step "issue-12 cost on the M4F (weighted snapshot, verdict, Huber, window fits; a measurement, not held to the budget)"
+qemu thermatt-qemu-confidence
+CONF_LOG="$CARGO_TARGET_DIR/thermatt-qemu-confidence.log"
+grep '^cost ' "$CONF_LOG" | sed 's/ pitch=.* evals=/ evals=/'
+THERMATT_QEMU_CONFIDENCE_LOG="$CONF_LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" \
+    --locked --test confidence -- --nocapture
 step "resource budget"
 python3 check-budget.py --estimator-elf "$BIN/thermatt-qemu-estimator" --estimator-log "$EST_LOG" \
     --elf "$BIN/thermatt-qemu" --log "$LOG" --policy-log "$POLICY_LOG"

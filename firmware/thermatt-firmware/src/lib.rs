@@ -12,6 +12,7 @@
 //! | [`acquisition`] | the sampling schedule, the monotonic µs clock, timestamped per-channel samples, the sink |
 //! | `emulator` | (feature) the emulated MAX31856 `SpiDevice`, a simulated clock, the fixture trace |
 //! | `demo` | (feature) the on-target scenario shared by the QEMU binary and its host-side check |
+//! | `cost` | (feature) the issue-12 cost scenario (weighted snapshot, verdict, window fits) of `thermatt-qemu-confidence` |
 //!
 //! The physics stays in the core crate ([`thermatt`]): these modules move bytes, convert units and schedule.
 //!
@@ -30,6 +31,8 @@ pub mod acquisition;
 pub mod drivers;
 pub mod frontend;
 
+#[cfg(feature = "emulator")]
+pub mod cost;
 #[cfg(feature = "emulator")]
 pub mod demo;
 #[cfg(feature = "emulator")]
