@@ -168,7 +168,7 @@ pub fn qualify_again(case: &SolveCase, kind: Snapshot, solution: &mut Solution<f
     Ok(qualify(&problem, &config, solution)?)
 }
 
-/// The inputs of the window fits, [`WINDOW_EPOCHS`] epochs (≈ 9 KB: static storage on a target).
+/// The inputs of the window fits, [`WINDOW_EPOCHS`] epochs (6 696 B on thumbv7em: static storage on a target).
 #[derive(Debug, Clone)]
 pub struct WindowPass {
     /// Flux context per epoch.

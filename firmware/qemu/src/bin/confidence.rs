@@ -1,12 +1,12 @@
 //! The issue-12 cost on QEMU's mps2-an386 (Cortex-M4F), f32: instructions of the unweighted snapshot solve (the
 //! baseline), the noise-weighted one with its bound and verdict, the bound and verdict alone (`qualify`), the
-//! Huber-loss weighted solve, and, on a window pass, the unweighted `Smart` snapshot at its first epoch against joint
-//! window fits over 1, 5 and 20 epochs; the scenario is
-//! `thermatt_firmware::cost`. One `cost name=… instructions=…` line per measurement, then a semihosting exit status.
+//! Huber-loss weighted solve, and, on a window pass, the unweighted `Smart` snapshot at its first epoch against
+//! joint window fits over 1, 5 and 20 epochs; the scenario is `thermatt_firmware::cost`. One
+//! `cost name=… instructions=…` line per measurement, then a semihosting exit status.
 //!
 //! A measurement only, not the firmware: the window fit's snapshot seeds use `Policy::Smart` (the initializer), so
-//! this binary is not held to the flash budget. The inputs (≈ 9 KB of window contexts, the case) live in static
-//! storage. Measurements: see `rt.rs`.
+//! this binary is not held to the flash budget. The inputs (6 696 B of window epochs, the 480 B case) live in
+//! static storage. Measurements: see `rt.rs`.
 #![no_std]
 #![no_main]
 
@@ -22,7 +22,7 @@ use thermatt_firmware::demo::SolveCase;
 
 /// The snapshot case (≈ 500 B); `main` writes `None` before use.
 static mut CASE: MaybeUninit<Option<SolveCase>> = MaybeUninit::uninit();
-/// The window's inputs (≈ 9 KB); `main` writes `None` before use.
+/// The window's inputs (6 696 B on thumbv7em); `main` writes `None` before use.
 static mut PASS: MaybeUninit<Option<WindowPass>> = MaybeUninit::uninit();
 
 fn emit(out: &mut cortex_m_semihosting::hio::HostStream, line: &mut rt::Line, name: &str, o: &Outcome, insn: u64) {
