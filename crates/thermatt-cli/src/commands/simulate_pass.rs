@@ -168,7 +168,10 @@ impl PassFile {
         let p: PassFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         let positive = |x: f64| x > 0.0 && x.is_finite();
         if !positive(p.duration_s) {
-            return Err(err(format!("duration_s must be positive and finite, got {}", p.duration_s)));
+            return Err(err(format!(
+                "duration_s must be positive and finite, got {}",
+                p.duration_s
+            )));
         }
         if !positive(p.sample_interval_s) {
             return Err(err(format!(
@@ -544,14 +547,25 @@ mod tests {
     #[test]
     fn non_finite_interval_and_noise_are_refused() {
         for (from, to, what) in [
-            ("sample_interval_s = 1.0", "sample_interval_s = inf", "sample_interval_s"),
-            ("sample_interval_s = 1.0", "sample_interval_s = nan", "sample_interval_s"),
+            (
+                "sample_interval_s = 1.0",
+                "sample_interval_s = inf",
+                "sample_interval_s",
+            ),
+            (
+                "sample_interval_s = 1.0",
+                "sample_interval_s = nan",
+                "sample_interval_s",
+            ),
             ("sigma_c = 0.05", "sigma_c = inf", "sigma_c"),
         ] {
             assert!(CASE2.contains(from), "{from}");
             let text = CASE2.replacen(from, to, 1);
             let e = PassFile::parse(&text).err().map(|e| e.0).unwrap_or_default();
-            assert!(e.contains(what) && (e.contains("inf") || e.contains("NaN")), "{to}: {e}");
+            assert!(
+                e.contains(what) && (e.contains("inf") || e.contains("NaN")),
+                "{to}: {e}"
+            );
         }
     }
 }
