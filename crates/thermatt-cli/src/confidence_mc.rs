@@ -23,9 +23,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
-use thermatt::attitude::{
-    solve, ConfidenceConfig, Doubt, Loss, NoiseModel, PlateModel, Problem, RestartConfig, Solution,
-};
+use thermatt::attitude::{solve, ConfidenceConfig, Loss, NoiseModel, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::flux::{absorbed, cubesat6, AlbedoModel, EpochContext, FluxSample, Plate};
 use thermatt::frames::{wrap_pi, Attitude};
 
@@ -167,17 +165,6 @@ fn loss_name(l: &Loss<f64>) -> &'static str {
     }
 }
 
-/// A doubt's short name.
-pub fn doubt_name(d: Doubt) -> &'static str {
-    match d {
-        Doubt::None => "none",
-        Doubt::NoBound => "no-bound",
-        Doubt::PoorFit => "poor-fit",
-        Doubt::Rival => "rival",
-        Doubt::Imprecise => "imprecise",
-    }
-}
-
 /// Signed per-angle errors (rad) and the rotation error (deg, body-nadir angle when yaw is held).
 fn angle_errors(est: &Attitude<f64>, truth: &Attitude<f64>, yaw: bool) -> ([f64; 3], f64) {
     let e = crate::accuracy::errors(est, truth, yaw);
@@ -230,7 +217,7 @@ fn score(
         total_sigma_deg: total,
         condition: cond,
         confident: sol.verdict.confident,
-        doubt: doubt_name(sol.verdict.doubt),
+        doubt: sol.verdict.doubt.name(),
         max_rival_lr,
         cost_per_dof: sol.verdict.cost_per_dof,
         candidates: sol.candidate_count,

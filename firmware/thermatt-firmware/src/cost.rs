@@ -395,16 +395,6 @@ impl Outcome {
     }
 }
 
-fn doubt_name(d: Doubt) -> &'static str {
-    match d {
-        Doubt::None => "none",
-        Doubt::NoBound => "no-bound",
-        Doubt::PoorFit => "poor-fit",
-        Doubt::Rival => "rival",
-        Doubt::Imprecise => "imprecise",
-    }
-}
-
 /// Writes `cost name=… pitch=… yaw=… roll=… err_deg=… evals=… starts=… irls=… candidates=… confident=0|1
 /// doubt=… sigma_deg=…|none` (shortest round-trip floats); the binary appends ` instructions=…`.
 pub fn write_outcome<W: fmt::Write>(w: &mut W, name: &str, o: &Outcome) -> fmt::Result {
@@ -418,7 +408,7 @@ pub fn write_outcome<W: fmt::Write>(w: &mut W, name: &str, o: &Outcome) -> fmt::
         o.irls_passes,
         o.candidates,
         u8::from(o.confident),
-        doubt_name(o.doubt)
+        o.doubt.name()
     )?;
     match o.sigma_deg {
         Some(s) => write!(w, " sigma_deg={s}"),

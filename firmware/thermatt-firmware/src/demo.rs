@@ -20,7 +20,7 @@ use core::fmt;
 
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use thermatt::attitude::{solve_faithful, AttitudeError, Doubt, PlateModel, Problem, RestartConfig, Solution};
+use thermatt::attitude::{solve_faithful, AttitudeError, PlateModel, Problem, RestartConfig, Solution};
 use thermatt::epoch::{EpochError, EpochGeometry};
 use thermatt::estimator::{
     Channel, EpochProvider, Estimate, Estimator, EstimatorConfig, EstimatorError, OrbitSource, StartKind, SunSource,
@@ -574,14 +574,7 @@ fn write_verdict<W: fmt::Write>(w: &mut W, x: &Estimate<f32>) -> fmt::Result {
     let v = &x.verdict;
     write!(w, " confident={}", u8::from(v.confident))?;
     if !v.confident {
-        let doubt = match v.doubt {
-            Doubt::None => "none",
-            Doubt::NoBound => "no-bound",
-            Doubt::PoorFit => "poor-fit",
-            Doubt::Rival => "rival",
-            Doubt::Imprecise => "imprecise",
-        };
-        write!(w, " doubt={doubt}")?;
+        write!(w, " doubt={}", v.doubt.name())?;
     }
     w.write_str(" sigma_mdeg=")?;
     for (k, s) in (0..3)

@@ -317,7 +317,7 @@ fn solve_in<T: RealField + Copy>(scenario: &Scenario, args: &SolveArgs) -> Resul
         }),
         verdict: VerdictReport {
             confident: sol.verdict.confident,
-            doubt: crate::confidence_mc::doubt_name(sol.verdict.doubt).to_string(),
+            doubt: sol.verdict.doubt.name().to_string(),
             plausible_rivals: sol.verdict.plausible_rivals,
             cost_per_dof: f(sol.verdict.cost_per_dof),
             weighted: sol.weighted,

@@ -90,6 +90,19 @@ pub enum Doubt {
     Imprecise,
 }
 
+impl Doubt {
+    /// A short lower-case name (`none`, `no-bound`, `poor-fit`, `rival`, `imprecise`), for logs and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Doubt::None => "none",
+            Doubt::NoBound => "no-bound",
+            Doubt::PoorFit => "poor-fit",
+            Doubt::Rival => "rival",
+            Doubt::Imprecise => "imprecise",
+        }
+    }
+}
+
 /// The verdict on one estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Verdict<T> {

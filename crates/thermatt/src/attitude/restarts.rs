@@ -731,28 +731,35 @@ pub fn solve_faithful_into<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
     rng: &mut R,
     out: &mut Solution<T>,
 ) -> Result<(), AttitudeError> {
-    // The unweighted path solves `problem` itself: a prepared copy (σ, weights and scales for MAX_SENSORS rows)
-    // would sit on a microcontroller's stack through every descent.
+    as_solved(problem, config, |p| faithful_on(p, config, extra_starts, rng, out))
+}
+
+/// Runs `f` on the problem as `config` solves it: `problem` itself when it needs no weighting (an unweighted fit,
+/// or a problem weighted already), else its copy weighted by [`RestartConfig::noise`], made in
+/// [`on_prepared`]'s frame: a prepared copy (σ, weights and scales for MAX_SENSORS rows) of a problem that needs
+/// none would sit on a microcontroller's stack through every descent.
+fn as_solved<'a, T: RealField + Copy, M: FluxModel<T>, R>(
+    problem: &Problem<'a, T, M>,
+    config: &RestartConfig<T>,
+    f: impl FnOnce(&Problem<'a, T, M>) -> Result<R, AttitudeError>,
+) -> Result<R, AttitudeError> {
     if needs_preparing(problem, config) {
-        solve_faithful_prepared(problem, config, extra_starts, rng, out)
+        on_prepared(problem, config, f)
     } else {
         validate_config(problem, config)?;
-        faithful_on(problem, config, extra_starts, rng, out)
+        f(problem)
     }
 }
 
-/// [`solve_faithful_into`] on the problem weighted by the configuration's noise model. Not inlined: the weighted
-/// copy is in this frame only.
+/// [`as_solved`]'s weighted branch. Not inlined: the weighted copy is in this frame only.
 #[inline(never)]
-fn solve_faithful_prepared<T: RealField + Copy, M: FluxModel<T>, R: RngCore>(
-    problem: &Problem<'_, T, M>,
+fn on_prepared<'a, T: RealField + Copy, M: FluxModel<T>, R>(
+    problem: &Problem<'a, T, M>,
     config: &RestartConfig<T>,
-    extra_starts: &[Attitude<T>],
-    rng: &mut R,
-    out: &mut Solution<T>,
-) -> Result<(), AttitudeError> {
+    f: impl FnOnce(&Problem<'a, T, M>) -> Result<R, AttitudeError>,
+) -> Result<R, AttitudeError> {
     let prepared = prepare(problem, config)?;
-    faithful_on(&prepared, config, extra_starts, rng, out)
+    f(&prepared)
 }
 
 /// The `Faithful` restarts, the weighted top-up and the robust refinement on a prepared problem.
@@ -831,24 +838,7 @@ pub fn qualify<T: RealField + Copy, M: FluxModel<T>>(
     config: &RestartConfig<T>,
     solution: &mut Solution<T>,
 ) -> Result<(), AttitudeError> {
-    // As in `solve_faithful_into`: no prepared copy of an unweighted problem on a microcontroller's stack.
-    if needs_preparing(problem, config) {
-        qualify_prepared(problem, config, solution)
-    } else {
-        validate_config(problem, config)?;
-        qualify_on(problem, config, solution)
-    }
-}
-
-/// [`qualify`] on the problem weighted by the configuration's noise model (the copy is in this frame only).
-#[inline(never)]
-fn qualify_prepared<T: RealField + Copy, M: FluxModel<T>>(
-    problem: &Problem<'_, T, M>,
-    config: &RestartConfig<T>,
-    solution: &mut Solution<T>,
-) -> Result<(), AttitudeError> {
-    let p = prepare(problem, config)?;
-    qualify_on(&p, config, solution)
+    as_solved(problem, config, |p| qualify_on(p, config, solution))
 }
 
 /// The bound and verdict of [`qualify`] on the problem as solved. Not inlined: its evaluation record and
