@@ -43,6 +43,9 @@ fn estimator_status(e: EstimatorError) -> S {
         // The FFI builds the core with `smart-policy`, so this is never returned; a policy the build lacks is a
         // configuration out of range.
         EstimatorError::PolicyUnavailable { .. } => S::OutOfRange,
+        // The C pipeline sets no evaluation budget (`max_evaluations` 0), so this is never returned either; were
+        // it, the solve did not finish.
+        EstimatorError::EvaluationBudgetExceeded { .. } => S::SolverFailed,
     }
 }
 

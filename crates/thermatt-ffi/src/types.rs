@@ -175,8 +175,9 @@ pub struct thermatt_confidence {
     /// Confident: no plausible rival, a fit consistent with the noise model and enough precision. When `false`
     /// the estimate is ambiguous or doubtful; see `doubt` and the candidates.
     pub confident: bool,
-    /// The fit was weighted by a noise model (`thermatt_set_noise_model`); otherwise σ was estimated from the
-    /// residual, σ̂² = J/(M − n).
+    /// The fit was weighted by a noise model (`thermatt_set_noise_model`); otherwise, for a flux solve, σ was
+    /// estimated from the residual, σ̂² = J/(M − n), and for a pipeline estimate each channel's σ is its inverse
+    /// solver's σ_q with the model allowance (5 % of the flux and 5 W/m², in quadrature).
     pub weighted: bool,
     /// A bound is available (`sigma_deg`, `total_sigma_deg`, `condition`, `weak_axis_body` are valid; all 0
     /// otherwise).

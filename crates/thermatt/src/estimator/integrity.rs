@@ -117,29 +117,70 @@ impl<T: RealField + Copy> Visit for Previous<T> {
     }
 }
 
-/// A flux model whose every evaluation is offered to an [`Upset`] hook.
-pub(crate) struct Hooked<'m, 'u, M, U> {
+/// The `what` of the [`AttitudeError::Model`] that an exhausted [`EstimatorConfig::max_evaluations`] raises
+/// inside a solve (the estimate reports [`EstimatorError::EvaluationBudgetExceeded`]).
+pub const EVALUATION_BUDGET: &str = "evaluation budget of the estimate exhausted";
+
+/// The model evaluations an estimate may still take ([`EstimatorConfig::max_evaluations`]; 0 = no limit).
+pub(crate) struct Budget {
+    limit: usize,
+    used: Cell<usize>,
+}
+
+impl Budget {
+    pub(crate) fn new(limit: usize) -> Self {
+        Budget {
+            limit,
+            used: Cell::new(0),
+        }
+    }
+
+    /// Takes one evaluation; `false` when none is left.
+    fn spend(&self) -> bool {
+        let used = self.used.get();
+        if self.limit != 0 && used >= self.limit {
+            return false;
+        }
+        self.used.set(used.saturating_add(1));
+        true
+    }
+
+    /// Whether the budget is used up.
+    pub(crate) fn exhausted(&self) -> bool {
+        self.limit != 0 && self.used.get() >= self.limit
+    }
+}
+
+/// A flux model whose every evaluation is charged to the estimate's [`Budget`] and offered to an [`Upset`] hook.
+pub(crate) struct Hooked<'m, 'u, 'b, M, U> {
     inner: &'m M,
     upset: RefCell<&'u mut U>,
     evaluations: Cell<usize>,
+    budget: &'b Budget,
 }
 
-impl<'m, 'u, M, U> Hooked<'m, 'u, M, U> {
-    pub(crate) fn new(inner: &'m M, upset: &'u mut U) -> Self {
+impl<'m, 'u, 'b, M, U> Hooked<'m, 'u, 'b, M, U> {
+    pub(crate) fn new(inner: &'m M, upset: &'u mut U, budget: &'b Budget) -> Self {
         Hooked {
             inner,
             upset: RefCell::new(upset),
             evaluations: Cell::new(0),
+            budget,
         }
     }
 }
 
-impl<T: RealField + Copy, M: FluxModel<T>, U: Upset> FluxModel<T> for Hooked<'_, '_, M, U> {
+impl<T: RealField + Copy, M: FluxModel<T>, U: Upset> FluxModel<T> for Hooked<'_, '_, '_, M, U> {
     fn sensor_count(&self) -> usize {
         self.inner.sensor_count()
     }
 
     fn evaluate(&self, attitude: &Attitude<T>, flux: &mut [T], jacobian: &mut [[T; 3]]) -> Result<(), AttitudeError> {
+        if !self.budget.spend() {
+            return Err(AttitudeError::Model {
+                what: EVALUATION_BUDGET,
+            });
+        }
         self.inner.evaluate(attitude, flux, jacobian)?;
         let n = self.evaluations.get();
         self.evaluations.set(n.saturating_add(1));

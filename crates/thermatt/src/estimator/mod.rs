@@ -227,6 +227,12 @@ pub struct EstimatorConfig<T> {
     pub prefer_continuity: bool,
     /// Upset protection: checksums, result self-check, dual execution (see [`integrity`](self#upsets)).
     pub protection: Protection,
+    /// The most model evaluations one estimate may take, over its solve and its outlier round (0: no limit but
+    /// the configured bounds, the default). A budget makes the estimate's worst-case time a choice instead of the
+    /// product of the loop bounds (docs/RELIABILITY.md, "Bounded time"): a main solve that would exceed it fails
+    /// with [`EstimatorError::EvaluationBudgetExceeded`]; an outlier round that reaches it stops, keeping the
+    /// estimate it has.
+    pub max_evaluations: usize,
 }
 
 impl<T: RealField + Copy> EstimatorConfig<T> {
@@ -242,6 +248,7 @@ impl<T: RealField + Copy> EstimatorConfig<T> {
             health: HealthConfig::for_interval(dt_s, future_steps),
             prefer_continuity: true,
             protection: Protection::STANDARD,
+            max_evaluations: 0,
         }
     }
 }
@@ -441,6 +448,12 @@ pub enum EstimatorError {
         /// The policy asked for.
         policy: Policy,
     },
+    /// The estimate's solve needed more model evaluations than [`EstimatorConfig::max_evaluations`] allows; no
+    /// estimate (a detected overrun: the time bound held).
+    EvaluationBudgetExceeded {
+        /// The budget (evaluations per estimate).
+        max_evaluations: usize,
+    },
 }
 
 impl fmt::Display for EstimatorError {
@@ -510,6 +523,12 @@ impl fmt::Display for EstimatorError {
                     Policy::Smart { .. } => "smart",
                 };
                 write!(f, "solver policy {name} not built in (cargo feature `smart-policy`)")
+            }
+            EstimatorError::EvaluationBudgetExceeded { max_evaluations } => {
+                write!(
+                    f,
+                    "evaluation budget of {max_evaluations} model evaluations per estimate exceeded"
+                )
             }
         }
     }
@@ -812,7 +831,8 @@ where
         });
         let warm_start = warm.map(|p| [p.attitude]);
         let mut slot = None;
-        self.solve_subset(
+        let budget = integrity::Budget::new(self.config.max_evaluations);
+        let solved = self.solve_subset(
             ctx,
             used,
             &measured,
@@ -821,8 +841,18 @@ where
             warm_start.as_ref().map_or(&[][..], |s| &s[..]),
             warm.is_none(),
             upset,
+            &budget,
             &mut slot,
-        )?;
+        );
+        if let Err(e) = solved {
+            return Err(if budget.exhausted() {
+                EstimatorError::EvaluationBudgetExceeded {
+                    max_evaluations: self.config.max_evaluations,
+                }
+            } else {
+                e
+            });
+        }
         // A successful solve always fills the slot.
         let Some(run) = slot.as_ref() else {
             return Err(EstimatorError::NonFiniteOutput);
@@ -848,7 +878,16 @@ where
         // keep the subset whose fit is consistent (bounded: at most one channel dropped, M re-solves).
         if outlier_sigma > 0.0 && used.count() > 3 {
             let warm_attitude = warm.map(|p| p.attitude);
-            self.outlier_round(ctx, &mut slot, used, &exclusions, warm_attitude, upset, &mut sink)?;
+            self.outlier_round(
+                ctx,
+                &mut slot,
+                used,
+                &exclusions,
+                warm_attitude,
+                upset,
+                &budget,
+                &mut sink,
+            )?;
         }
         Ok(())
     }
@@ -987,6 +1026,7 @@ where
         exclusions: &[Option<Exclusion>; MAX_CHANNELS],
         warm_attitude: Option<Attitude<T>>,
         upset: &mut U,
+        budget: &integrity::Budget,
         sink: &mut Sink<'_, T>,
     ) -> Result<(), EstimatorError> {
         let outlier_sigma = self.config.health.outlier_sigma;
@@ -1010,7 +1050,9 @@ where
             fewer.0 &= !(1u16 << m);
             // A subset whose normals no longer span 3-D is `NotEnoughSensors` from the solve: skipped.
             if self
-                .solve_subset(ctx, fewer, measured, sigma, exclusions, &starts, false, upset, slot)
+                .solve_subset(
+                    ctx, fewer, measured, sigma, exclusions, &starts, false, upset, budget, slot,
+                )
                 .is_err()
             {
                 continue;
@@ -1100,6 +1142,7 @@ where
         starts: &[Attitude<T>],
         cold: bool,
         upset: &mut U,
+        budget: &integrity::Budget,
         out: &mut Option<Run<T>>,
     ) -> Result<(), EstimatorError> {
         let mut selected = None;
@@ -1141,7 +1184,7 @@ where
             return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };
         let plain = PlateModel::new(ctx, plates);
-        let model = integrity::Hooked::new(&plain, upset);
+        let model = integrity::Hooked::new(&plain, upset, budget);
         // Each problem is built in the frame that uses it (a problem carries σ, weights and scales for
         // MAX_SENSORS rows: a microcontroller's stack holds one at a time).
         let Some(s) = s.get(..n) else {

@@ -128,8 +128,17 @@ pub(super) fn estimator_with<T: RealField + Copy>(
     seed: u64,
     protection: crate::integrity::Protection,
 ) -> Estimator<T, Xoshiro256PlusPlus> {
+    estimator_configured(u0_deg, seed, |cfg| cfg.protection = protection)
+}
+
+/// [`estimator_with`] with any change to the default configuration.
+pub(super) fn estimator_configured<T: RealField + Copy>(
+    u0_deg: f64,
+    seed: u64,
+    change: impl FnOnce(&mut EstimatorConfig<T>),
+) -> Estimator<T, Xoshiro256PlusPlus> {
     let mut cfg = EstimatorConfig::for_interval(DT_S, FUTURE_STEPS);
-    cfg.protection = protection;
+    change(&mut cfg);
     let mut e = Estimator::new(provider(u0_deg), cfg, Xoshiro256PlusPlus::seed_from_u64(seed));
     let spec = drtp1();
     let mut beck = BeckConfig::new(&spec, DT_S, SIGMA_K, FUTURE_STEPS);

@@ -3,7 +3,7 @@
 
 extern crate std;
 
-use super::tests::{estimator_with, simulate_rows};
+use super::tests::{estimator_configured, estimator_with, simulate_rows};
 use super::*;
 use crate::integrity::{BitFlip, Protection};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -11,7 +11,11 @@ use std::vec::Vec;
 
 /// An estimator fed 90 s of the case-2 pass (sunlit), with `protection`; and the time to estimate at.
 fn warmed(protection: Protection) -> (Estimator<f64, Xoshiro256PlusPlus>, f64) {
-    let mut e = estimator_with::<f64>(218.0, 7, protection);
+    feed(estimator_with::<f64>(218.0, 7, protection))
+}
+
+/// `e` fed 90 s of the case-2 pass (sunlit); and the time to estimate at.
+fn feed(mut e: Estimator<f64, Xoshiro256PlusPlus>) -> (Estimator<f64, Xoshiro256PlusPlus>, f64) {
     for (t, row) in simulate_rows(218.0, 90) {
         for (m, v) in row.iter().enumerate() {
             if let Some(v) = v {
@@ -37,6 +41,42 @@ fn protection_levels_do_not_change_the_estimate() {
         out.push(e.estimate(t).unwrap());
     }
     assert!(same(&out[0], &out[1]) && same(&out[0], &out[2]), "{:?}", out);
+}
+
+/// `EstimatorConfig::max_evaluations`: a budget the estimate fits in changes nothing (bit for bit); one it does not
+/// fit in is the typed error with the budget, for a cold estimate (200 restarts) and a warm one; and an outlier
+/// round cut short by the budget keeps the estimate it had.
+#[test]
+fn an_evaluation_budget_bounds_the_estimate() {
+    let budgeted = |max: usize| feed(estimator_configured::<f64>(218.0, 7, |c| c.max_evaluations = max));
+    let (mut free, t) = warmed(Protection::STANDARD);
+    let cold = free.estimate(t).unwrap();
+    let warm = free.estimate(t).unwrap();
+    assert_eq!((cold.start, warm.start), (StartKind::Cold, StartKind::Warm));
+    assert!(
+        cold.evaluations > 1000,
+        "a cold estimate of 200 restarts: {}",
+        cold.evaluations
+    );
+    // The estimate's count is the solver's; the budget also pays the residual and verdict evaluations (≤ 10 per
+    // subset solve here), so twice the count is ample.
+    let (mut roomy, _) = budgeted(2 * cold.evaluations);
+    assert!(same(&roomy.estimate(t).unwrap(), &cold));
+    assert!(same(&roomy.estimate(t).unwrap(), &warm));
+    let (mut tight, _) = budgeted(cold.evaluations / 2);
+    assert_eq!(
+        tight.estimate(t).err(),
+        Some(EstimatorError::EvaluationBudgetExceeded {
+            max_evaluations: cold.evaluations / 2
+        })
+    );
+    // After the cold estimate failed there is no warm start, so the next one is cold again and fails the same way;
+    // a budget too small for even one descent fails a warm estimate too.
+    let (mut tiny, _) = budgeted(3);
+    assert!(matches!(
+        tiny.estimate(t),
+        Err(EstimatorError::EvaluationBudgetExceeded { max_evaluations: 3 })
+    ));
 }
 
 #[test]

@@ -322,6 +322,7 @@ impl<T: RealField + Copy> Visit for EstimatorConfig<T> {
             health,
             prefer_continuity,
             protection,
+            max_evaluations,
         } = self;
         solver.visit(v);
         warm_restarts.visit(v);
@@ -329,6 +330,7 @@ impl<T: RealField + Copy> Visit for EstimatorConfig<T> {
         v.f64(warm_max_gap_s);
         health.visit(v);
         prefer_continuity.visit(v);
+        max_evaluations.visit(v);
         // The protection switches are checksummed (an upset cannot silently turn them off) but never flipped.
         v.tag(
             u64::from(protection.checksums)
