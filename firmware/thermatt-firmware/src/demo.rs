@@ -289,6 +289,11 @@ pub const PASS_WARM_RESTARTS: usize = 4;
 /// Warm restarts on target: none, only the descent from the previous solution (the 2 M instruction budget of a
 /// warm estimate; the pass's 4 random restarts cost ≈ 4 × more, see `docs/PERFORMANCE.md`).
 pub const FW_WARM_RESTARTS: usize = 0;
+/// The firmware's evaluation budget per estimate (`EstimatorConfig::max_evaluations`): above the cold estimate's
+/// ≈ 5 100 evaluations (200 restarts), so it never binds on this pass, and it caps an estimate at ≈ 8 000 ×
+/// 47 500 instructions + the fixed overhead ≈ 0.38 G (≈ 2.9 s at 168 MHz): the watchdog period can be set from
+/// it (docs/RELIABILITY.md, "Bounded time").
+pub const FW_MAX_EVALUATIONS: usize = 8000;
 /// Cold restarts (`case2-orbit.toml`).
 pub const PASS_COLD_RESTARTS: usize = 200;
 /// Seed of the estimator's restarts (`case2-orbit.toml`).
@@ -335,6 +340,7 @@ pub fn case2_estimator(slots: &mut ChannelSlots) -> Result<FwEstimator<'_>, Demo
     let mut cfg = EstimatorConfig::<f32>::for_interval(dt_s, PASS_FUTURE_STEPS);
     cfg.warm_restarts = FW_WARM_RESTARTS;
     cfg.cold_restarts = PASS_COLD_RESTARTS;
+    cfg.max_evaluations = FW_MAX_EVALUATIONS;
     let mut est = Estimator::with_storage(slots, provider, cfg, Xoshiro256PlusPlus::seed_from_u64(PASS_SEED));
     let spec = thermatt::sensor::drtp1();
     let mut beck = BeckConfig::new(&spec, dt_s, PASS_SIGMA_K, PASS_FUTURE_STEPS);
