@@ -527,16 +527,7 @@ where
         let Some((plates, n)) = selected else {
             return Err(EstimatorError::NonFiniteOutput);
         };
-        let mut measured = [T::zero(); MAX_CHANNELS];
-        let mut k = 0usize;
-        for (m, &q) in e.measured_w_m2.iter().enumerate().take(self.count) {
-            if e.used.contains(m) {
-                if let Some(slot) = measured.get_mut(k) {
-                    *slot = q;
-                }
-                k += 1;
-            }
-        }
+        let measured = self.packed(e.used, |m| e.measured_w_m2.get(m).copied().unwrap_or(T::zero()));
         let (Some(plates), Some(measured)) = (plates.get(..n), measured.get(..n)) else {
             return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };

@@ -1130,6 +1130,16 @@ where
         }
     }
 
+    /// The values `f(m)` of the channels in `mask`, packed in channel order (the order of
+    /// [`Estimator::plates`]); the slots after them are zero.
+    fn packed(&self, mask: ChannelMask, f: impl Fn(usize) -> T) -> [T; MAX_CHANNELS] {
+        let mut out = [T::zero(); MAX_CHANNELS];
+        for (slot, m) in out.iter_mut().zip((0..self.count).filter(|&m| mask.contains(m))) {
+            *slot = f(m);
+        }
+        out
+    }
+
     // The measured fluxes and their σ_q travel side by side; a struct for the pair would only rename them.
     #[allow(clippy::too_many_arguments)]
     fn solve_subset<U: Upset>(
@@ -1162,24 +1172,19 @@ where
                 exclusions: *exclusions,
             });
         }
-        let mut q = [T::zero(); MAX_CHANNELS];
+        let at = |a: &[T; MAX_CHANNELS], m: usize| a.get(m).copied().unwrap_or(T::zero());
+        let q = self.packed(mask, |m| at(measured, m));
         // σ_m (issue 12): with a noise model, the model combined with the inverse solver's own σ_q, for the
         // weighted fit and its bound; without one, the channel uncertainty of the outlier test, for the bound and
         // verdict of the unweighted fit.
-        let mut s = [T::one(); MAX_CHANNELS];
-        let mut k = 0usize;
-        for (m, (&v, &sq)) in measured.iter().zip(sigma).enumerate().take(self.count) {
-            if mask.contains(m) {
-                if let (Some(slot), Some(ss)) = (q.get_mut(k), s.get_mut(k)) {
-                    *slot = v;
-                    *ss = match self.config.solver.noise {
-                        Some(noise) => noise.sigma_with(v, sq),
-                        None => nalgebra::convert(self.config.health.channel_sigma_w_m2(to_f64(v), to_f64(sq))),
-                    };
-                }
-                k += 1;
+        let (noise, health) = (self.config.solver.noise, &self.config.health);
+        let s = self.packed(mask, |m| {
+            let (v, sq) = (at(measured, m), at(sigma, m));
+            match noise {
+                Some(noise) => noise.sigma_with(v, sq),
+                None => nalgebra::convert(health.channel_sigma_w_m2(to_f64(v), to_f64(sq))),
             }
-        }
+        });
         let (Some(plates), Some(q)) = (plates.get(..n), q.get(..n)) else {
             return Err(EstimatorError::TooManyChannels { max: MAX_CHANNELS });
         };
