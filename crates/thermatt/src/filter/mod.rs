@@ -50,6 +50,12 @@ pub struct FilterConfig<T> {
     pub gyro: Option<GyroNoise<T>>,
     /// Per-sensor χ²₁ gate on ν²/S; 10.83 is the 99.9 % point.
     pub gate_chi2: T,
+    /// The prior 1σ (rad) given to an axis the initial covariance leaves unobserved (see [`Mekf::new`]): an
+    /// eigenvalue at or below √ε × the largest (rank deficit, e.g. yaw held in shadow, or rounding that makes it
+    /// slightly negative) is raised to the larger of this variance and the largest eigenvalue. Default 30°, the
+    /// study's start when there is no bound at all; the filter's linearisation only holds for errors of that order,
+    /// so an axis that is truly unknown (any yaw) still needs a measurement that observes it.
+    pub unobserved_sigma_rad: T,
 }
 
 impl<T: RealField + Copy> Default for FilterConfig<T> {
@@ -60,6 +66,7 @@ impl<T: RealField + Copy> Default for FilterConfig<T> {
             process_noise_rad2_s: convert(1e-10),
             gyro: None,
             gate_chi2: convert(10.83),
+            unobserved_sigma_rad: convert(30f64.to_radians()),
         }
     }
 }
@@ -81,6 +88,11 @@ impl<T: RealField + Copy> FilterConfig<T> {
             false,
         )?;
         check("gate (chi^2) must be finite and > 0", self.gate_chi2, true)?;
+        check(
+            "unobserved-axis prior sigma (rad) must be finite and > 0",
+            self.unobserved_sigma_rad,
+            true,
+        )?;
         if let Some(g) = self.gyro {
             check(
                 "angle random walk (rad^2/s) must be finite and >= 0",
@@ -128,6 +140,7 @@ pub struct Mekf<T> {
     b_matrix: Matrix3<T>,
     config: FilterConfig<T>,
     last: Option<UpdateReport<T>>,
+    prior_axes: usize,
 }
 
 fn to_f64<T: RealField + Copy>(x: T) -> f64 {
@@ -154,11 +167,74 @@ fn check_b<T: RealField + Copy>(b: &Matrix3<T>, epoch: usize) -> Result<(), Wind
     Ok(())
 }
 
+/// The initial covariance the filter starts from, and how many of its axes were given the prior: the symmetric
+/// part of `covariance_rad2` with every eigenvalue λ ≤ √ε · λ_max (ε the type's epsilon: 1.5e-8 in f64, 3.5e-4 in
+/// f32, so a condition number above 1/√ε counts as rank-deficient) raised to max(σ_u², λ_max), σ_u =
+/// `unobserved_sigma_rad`. Such an axis is unobserved (a bound with yaw held in shadow has rank 2) or lost to
+/// rounding, which can leave its eigenvalue slightly negative; the eigenvectors are kept. Errors, with the
+/// offending value: a non-finite element, or an eigenvalue below −√ε · max(λ_max, 0) (a covariance that is not
+/// positive semi-definite, e.g. a negative variance), or a non-positive or non-finite σ_u.
+pub fn regularised_covariance<T: RealField + Copy>(
+    covariance_rad2: &Matrix3<T>,
+    unobserved_sigma_rad: T,
+) -> Result<(Matrix3<T>, usize), WindowError> {
+    if !(unobserved_sigma_rad.is_finite() && unobserved_sigma_rad > T::zero()) {
+        return Err(WindowError::InvalidParameter {
+            what: "unobserved-axis prior sigma (rad) must be finite and > 0",
+            value: to_f64(unobserved_sigma_rad),
+        });
+    }
+    if let Some(bad) = covariance_rad2.iter().find(|v| !v.is_finite()) {
+        return Err(WindowError::InvalidParameter {
+            what: "initial covariance must be finite",
+            value: to_f64(*bad),
+        });
+    }
+    let sym = (covariance_rad2 + covariance_rad2.transpose()) * convert::<f64, T>(0.5);
+    let eigen = sym.symmetric_eigen();
+    let values = eigen.eigenvalues;
+    let largest = values.iter().copied().fold(T::zero(), |m, v| if v > m { v } else { m });
+    let smallest = values.iter().copied().fold(largest, |m, v| if v < m { v } else { m });
+    let tol = largest * T::default_epsilon().sqrt();
+    if smallest < -tol {
+        return Err(WindowError::InvalidParameter {
+            what: "initial covariance must be positive semi-definite (an eigenvalue is negative)",
+            value: to_f64(smallest),
+        });
+    }
+    let prior = unobserved_sigma_rad * unobserved_sigma_rad;
+    let raised = if prior > largest { prior } else { largest };
+    let mut axes = 0;
+    let mut diag = Vector3::zeros();
+    for (d, &v) in diag.iter_mut().zip(values.iter()) {
+        if v <= tol {
+            *d = raised;
+            axes += 1;
+        } else {
+            *d = v;
+        }
+    }
+    let v = eigen.eigenvectors;
+    let p = v * Matrix3::from_diagonal(&diag) * v.transpose();
+    let p = (p + p.transpose()) * convert::<f64, T>(0.5);
+    if !p.iter().all(|x| x.is_finite()) || p.cholesky().is_none() {
+        // Unreachable for finite input: every eigenvalue is now ≥ √ε · λ_max > 0 or the prior.
+        return Err(WindowError::InvalidParameter {
+            what: "initial covariance could not be made positive definite",
+            value: to_f64(smallest),
+        });
+    }
+    Ok((p, axes))
+}
+
 impl<T: RealField + Copy> Mekf<T> {
     /// Starts the filter at an attitude with the covariance of δθ (body frame, rad²), e.g.
     /// [`Bound::rotation_covariance_rad2`] of a snapshot or window solution, at time `time_s` with the epoch's
-    /// B (1.20). Errors: invalid settings, a non-finite time, a B that is not a rotation, a covariance that is not
-    /// finite, symmetric positive definite.
+    /// B (1.20). A singular covariance (an axis left unobserved, e.g. yaw held in shadow) or one made slightly
+    /// indefinite by rounding is regularised by [`regularised_covariance`]: each such axis starts with the prior
+    /// [`FilterConfig::unobserved_sigma_rad`]; [`Mekf::initial_prior_axes`] says how many. Errors: invalid
+    /// settings, a non-finite time, a B that is not a rotation, a covariance with a non-finite element or a
+    /// negative eigenvalue (beyond rounding).
     pub fn new(
         attitude: &Attitude<T>,
         covariance_rad2: &Matrix3<T>,
@@ -175,14 +251,7 @@ impl<T: RealField + Copy> Mekf<T> {
             });
         }
         check_b(equatorial_to_orbital, 0)?;
-        let sym = (covariance_rad2 + covariance_rad2.transpose()) * convert::<f64, T>(0.5);
-        let finite = sym.iter().all(|v| v.is_finite());
-        if !finite || sym.cholesky().is_none() {
-            return Err(WindowError::InvalidParameter {
-                what: "initial covariance must be finite, symmetric positive definite",
-                value: to_f64(sym.m11),
-            });
-        }
+        let (sym, prior_axes) = regularised_covariance(covariance_rad2, config.unobserved_sigma_rad)?;
         let mut p = Matrix6::zeros();
         p.fixed_view_mut::<3, 3>(0, 0).copy_from(&sym);
         if let Some(g) = config.gyro {
@@ -197,6 +266,7 @@ impl<T: RealField + Copy> Mekf<T> {
             b_matrix: *equatorial_to_orbital,
             config,
             last: None,
+            prior_axes,
         })
     }
 
@@ -445,6 +515,12 @@ impl<T: RealField + Copy> Mekf<T> {
     /// The current time (s).
     pub fn time_s(&self) -> T {
         self.time_s
+    }
+
+    /// How many axes of the initial covariance were unobserved (or lost to rounding) and started with the prior
+    /// [`FilterConfig::unobserved_sigma_rad`] (0 for a positive-definite start).
+    pub fn initial_prior_axes(&self) -> usize {
+        self.prior_axes
     }
 
     /// The last update's report, if any.

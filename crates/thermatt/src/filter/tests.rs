@@ -193,3 +193,116 @@ fn filter_inputs_are_checked() {
         .is_err());
     assert!(g.sigma_rad().is_some());
 }
+
+/// A rank-2 covariance (1° on two axes, nothing on the third, `axis`), as a snapshot bound with yaw held in
+/// shadow gives.
+fn rank2(axis: &Vector3<f64>) -> Matrix3<f64> {
+    let a = axis.normalize();
+    let s2 = 1f64.to_radians().powi(2);
+    (Matrix3::identity() - a * a.transpose()) * s2
+}
+
+#[test]
+fn singular_or_rounding_indefinite_initial_covariance_gets_the_prior_on_the_unobserved_axis() {
+    let pass = case1_pass(0.0, 60.0, 30.0);
+    let t = truth();
+    let cfg: FilterConfig<f64> = FilterConfig::default();
+    let axis = Vector3::new(0.3, -0.8, 0.5).normalize();
+    let s2 = 1f64.to_radians().powi(2);
+    let prior = cfg.unobserved_sigma_rad.powi(2);
+    // Exactly singular (nothing about z), and singular plus a rounding-sized negative eigenvalue (−1e-14 rad²,
+    // inside √ε·λ_max = 1.5e-8 · 3.0e-4 = 4.6e-12): both used to be rejected (no Cholesky factor).
+    let z = Vector3::z();
+    for (axis, p0) in [(z, rank2(&z)), (axis, rank2(&axis) - axis * axis.transpose() * 1e-14)] {
+        assert!(
+            p0.cholesky().is_none(),
+            "the test covariance must be singular or indefinite"
+        );
+        let f = Mekf::new(&t, &p0, 0.0, &pass.b[0], cfg).unwrap();
+        assert_eq!(f.initial_prior_axes(), 1);
+        let p = f.covariance();
+        // The unobserved axis carries the prior (30°)², the observed ones keep their 1° (relative tolerance 1e-9:
+        // an eigen-decomposition and reassembly in f64 round at ~1e-15 of λ_max).
+        assert!((axis.dot(&(p * axis)) - prior).abs() < 1e-9 * prior, "{p}");
+        let other = axis.cross(&Vector3::x()).normalize();
+        assert!((other.dot(&(p * other)) - s2).abs() < 1e-9 * prior, "{p}");
+        assert!(p.cholesky().is_some());
+    }
+    // A positive-definite start is untouched.
+    let pd = Matrix3::identity() * s2;
+    let f = Mekf::new(&t, &pd, 0.0, &pass.b[0], cfg).unwrap();
+    assert_eq!(f.initial_prior_axes(), 0);
+    assert!((f.covariance() - pd).abs().max() < 1e-12 * s2);
+    // No information at all: every axis gets the prior.
+    let f = Mekf::new(&t, &Matrix3::zeros(), 0.0, &pass.b[0], cfg).unwrap();
+    assert_eq!(f.initial_prior_axes(), 3);
+    assert!((f.covariance() - Matrix3::identity() * prior).abs().max() < 1e-12 * prior);
+    // The prior follows the configuration, and is floored at the largest observed variance.
+    let wide = FilterConfig {
+        unobserved_sigma_rad: 0.1f64.to_radians(),
+        ..cfg
+    };
+    let f = Mekf::new(&t, &rank2(&axis), 0.0, &pass.b[0], wide).unwrap();
+    assert!((axis.dot(&(f.covariance() * axis)) - s2).abs() < 1e-9 * s2);
+    // Truly invalid input stays a typed error carrying the offending value.
+    let negative = rank2(&axis) - axis * axis.transpose() * 1e-6;
+    assert!(matches!(
+        Mekf::new(&t, &negative, 0.0, &pass.b[0], cfg).err(),
+        Some(WindowError::InvalidParameter { value, .. }) if (value + 1e-6).abs() < 1e-12
+    ));
+    let mut nan = pd;
+    nan.m23 = f64::NAN;
+    assert!(matches!(
+        Mekf::new(&t, &nan, 0.0, &pass.b[0], cfg).err(),
+        Some(WindowError::InvalidParameter { value, .. }) if value.is_nan()
+    ));
+    let bad_prior = FilterConfig {
+        unobserved_sigma_rad: -1.0,
+        ..cfg
+    };
+    assert!(matches!(
+        Mekf::new(&t, &pd, 0.0, &pass.b[0], bad_prior).err(),
+        Some(WindowError::InvalidParameter { value, .. }) if value == -1.0
+    ));
+}
+
+#[test]
+fn mekf_started_with_an_unobserved_axis_converges_on_sunlit_epochs() {
+    // Started 10° off about the axis the initial covariance says nothing about: the prior (30°) lets the sunlit
+    // updates correct it, where a zero variance would have frozen that error.
+    let pass = case1_pass(0.0, 1200.0, 30.0);
+    let motion = Motion::inertial();
+    let t = truth();
+    let noise = NoiseModel::new(0.03, 0.5).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let (meas, sig) = measure(&pass, &motion, &t, &noise, Some(&mut rng));
+    let ms: Vec<PlateModel<'_, f64>> = models(&pass);
+    let axis = Vector3::new(0.3, -0.8, 0.5).normalize();
+    let start =
+        Attitude::from_matrix_a(&(Rotation3::from_scaled_axis(-axis * 10f64.to_radians()).into_inner() * t.matrix_a()))
+            .unwrap();
+    let mut f = Mekf::new(
+        &start,
+        &rank2(&axis),
+        pass.times[0],
+        &pass.b[0],
+        FilterConfig::default(),
+    )
+    .unwrap();
+    for k in 0..pass.times.len() {
+        if k > 0 {
+            f.predict(pass.times[k], &pass.b[k], None).unwrap();
+        }
+        f.update(&ms[k], &meas[k], &sig[k]).unwrap();
+    }
+    let last = pass.times.len() - 1;
+    let truth_last = crate::attitude::window::tests::truth_at(&pass, &motion, &t, last);
+    let err = f.attitude().rotation_angle_to(&truth_last);
+    // Same criterion as the 10° start with a full covariance above: within 5σ of its own covariance and < 1°.
+    assert!(
+        err < 5.0 * f.total_sigma_rad() && err.to_degrees() < 1.0,
+        "final error {}° vs 1σ {}°",
+        err.to_degrees(),
+        f.total_sigma_rad().to_degrees()
+    );
+}
