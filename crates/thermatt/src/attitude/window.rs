@@ -319,6 +319,22 @@ impl<T: RealField + Copy> Default for WindowConfig<T> {
 }
 
 impl<T: RealField + Copy> WindowConfig<T> {
+    /// The random starts of a window of `epochs` epochs: [`WindowConfig::random_starts`], except that a window of
+    /// one epoch, which is a weighted snapshot with the snapshot's many minima, gets the weighted snapshot
+    /// solver's search, random starts topped up to the seed solver's
+    /// [`RestartConfig::confidence_restarts`] (100 by default). The verdict can only weigh the minima the search
+    /// found: with one seed solve and 8 random starts, 7 of 12 150 sunlit single-epoch fits at 0.5–5 % noise
+    /// (all at 5 %) were confident and wrong because the true basin was never descended into, so no rival was on
+    /// the table (docs/ACCURACY.md, window study). Longer windows keep `random_starts`: their J_w has far fewer
+    /// minima, and none of their confident results was wrong with 8.
+    pub fn random_starts_for(&self, epochs: usize) -> usize {
+        if epochs == 1 {
+            self.random_starts.max(self.snapshot.confidence_restarts)
+        } else {
+            self.random_starts
+        }
+    }
+
     /// Checks the parameters' domains.
     pub fn validate(&self) -> Result<(), WindowError> {
         self.loss.validate()?;
@@ -797,7 +813,7 @@ impl<'w, 'a, T: RealField + Copy, M: FluxModel<T>> Window<'w, 'a, T, M> {
                 run(&a_ref, &mut table)?;
             }
         }
-        for _ in 0..config.random_starts {
+        for _ in 0..config.random_starts_for(k_count) {
             let s: Attitude<T> = random_start(rng, true);
             run(&s.matrix_a(), &mut table)?;
         }

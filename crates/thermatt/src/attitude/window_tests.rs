@@ -481,3 +481,69 @@ fn an_inconsistent_fit_is_not_confident() {
     let fit = window.fit(&loose, &[], &mut rng).unwrap();
     assert!(fit.verdict.confident, "{:?}", fit.verdict);
 }
+
+#[test]
+fn a_single_epoch_window_searches_like_the_weighted_snapshot_and_finds_the_rival() {
+    // Case 1's orbit at u = 40°, 5 % noise (σ₀ 0.5 W/m²), uniformly random true attitudes: with the longer
+    // windows' search (one snapshot seed solve + 8 random starts) these two snapshots were confident and more
+    // than 20° off, the true basin never descended into (found by scanning 1500 seeds: 7 failed so; with the
+    // wider search 5 of the 7 are no longer confident). With the snapshot solver's 100 random descents the true
+    // basin is on the table and the verdict no longer trusts the wrong minimum.
+    let motion = Motion::inertial();
+    let noise = NoiseModel::new(0.05, 0.5).unwrap();
+    let pass = case1_pass(40.0, 0.0, 30.0);
+    let ms = models(&pass);
+    let config = WindowConfig::default();
+    assert_eq!(config.random_starts_for(1), 100);
+    assert_eq!(config.random_starts_for(3), config.random_starts);
+    let mut narrow = WindowConfig::default();
+    narrow.snapshot.confidence_restarts = 0;
+    assert_eq!(narrow.random_starts_for(1), 8);
+    for seed in [75u64, 1423] {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            gaussian(&mut rng),
+            gaussian(&mut rng),
+            gaussian(&mut rng),
+            gaussian(&mut rng),
+        ));
+        let truth = Attitude::from_matrix_a(&q.to_rotation_matrix().into_inner()).unwrap();
+        let (meas, sig) = measure(&pass, &motion, &truth, &noise, Some(&mut rng));
+        let ep = epochs(&pass, &ms, &meas, &sig);
+        let window = Window::new(&ep, motion, 0).unwrap();
+        let error_deg = |f: &WindowFit<f64>| f.attitude.rotation_angle_to(&truth).to_degrees();
+        // The old search: confident and wrong (this is the failure the fix removes).
+        let old = window
+            .fit(&narrow, &[], &mut Xoshiro256PlusPlus::seed_from_u64(seed ^ 77))
+            .unwrap();
+        assert!(
+            old.verdict.confident && error_deg(&old) > 20.0,
+            "seed {seed}: the narrow search should reproduce the confident-wrong snapshot: {:?}, {}°",
+            old.verdict,
+            error_deg(&old)
+        );
+        // The default for one epoch: same stream, a superset of the old starts.
+        let fit = window
+            .fit(&config, &[], &mut Xoshiro256PlusPlus::seed_from_u64(seed ^ 77))
+            .unwrap();
+        assert!(fit.starts >= 100, "{} starts", fit.starts);
+        let true_basin = fit
+            .candidates()
+            .any(|c| c.attitude.rotation_angle_to(&truth).to_degrees() < 5.0);
+        assert!(true_basin, "seed {seed}: the true basin must be on the table: {fit:?}");
+        // Not confident-wrong (the issue-12 definition: confident and > 5 σ or > 20° off).
+        let sigma_deg = fit.bound.map_or(f64::INFINITY, |b| b.total_sigma_rad.to_degrees());
+        let wrong = error_deg(&fit) > 20.0 || error_deg(&fit) > 5.0 * sigma_deg;
+        assert!(
+            !(fit.verdict.confident && wrong),
+            "seed {seed}: confident and wrong: {:?}, {}° vs 1σ {sigma_deg}°",
+            fit.verdict,
+            error_deg(&fit)
+        );
+        assert!(
+            !fit.verdict.confident,
+            "seed {seed}: a rival must cast doubt: {:?}",
+            fit.verdict
+        );
+    }
+}
