@@ -44,7 +44,7 @@
 //!
 //! Candidate basins come from snapshot determinations ([`super::solve`]) at a few epochs spread across the window,
 //! each candidate propagated to the reference epoch (A_r = P_kᵀ A_k M_kᵀ), plus caller starts and a few uniform
-//! random starts. Distinct minima (farther apart than the merge angle) are kept in a table with their J_w. The
+//! random starts (as many as the weighted snapshot solver makes, 100, for a window of one epoch). Distinct minima (farther apart than the merge angle) are kept in a table with their J_w. The
 //! Fisher information is merged over all epochs at the best minimum (rows ∂z/∂ξ_r = ∂z/∂δθ · E_r, in the
 //! reference epoch's angles) and gives the [`Bound`]; [`super::assess`] gives the [`Verdict`] with N = K·M
 //! measurements. The bound is over the reference epoch's angles, so a reference attitude at gimbal lock has no
@@ -276,7 +276,8 @@ pub struct WindowConfig<T> {
     pub seed_epochs: usize,
     /// The snapshot solver's settings for those seeds.
     pub snapshot: RestartConfig<T>,
-    /// Uniform random starts in addition to the seeds.
+    /// Uniform random starts in addition to the seeds (a window of one epoch tops them up to
+    /// `snapshot.confidence_restarts`, [`WindowConfig::random_starts_for`]).
     pub random_starts: usize,
     /// Gauss–Newton / Levenberg–Marquardt iterations per start.
     pub max_iterations: usize,
@@ -296,7 +297,8 @@ pub struct WindowConfig<T> {
 
 impl<T: RealField + Copy> Default for WindowConfig<T> {
     /// Least squares; snapshot seeds at 3 epochs with the `Smart` policy (8 random restarts after the initializer,
-    /// 30 if it falls back); 8 random starts; 50 iterations; step tolerance 1e-9 rad (f64, about 1e-4 rad in f32:
+    /// 30 if it falls back); 8 random starts (100 for a window of one epoch, [`WindowConfig::random_starts_for`]);
+    /// 50 iterations; step tolerance 1e-9 rad (f64, about 1e-4 rad in f32:
     /// the tolerance is floored at √ε); merge within 1°; default confidence thresholds.
     fn default() -> Self {
         let snapshot = RestartConfig {
@@ -323,10 +325,12 @@ impl<T: RealField + Copy> WindowConfig<T> {
     /// one epoch, which is a weighted snapshot with the snapshot's many minima, gets the weighted snapshot
     /// solver's search, random starts topped up to the seed solver's
     /// [`RestartConfig::confidence_restarts`] (100 by default). The verdict can only weigh the minima the search
-    /// found: with one seed solve and 8 random starts, 7 of 12 150 sunlit single-epoch fits at 0.5–5 % noise
-    /// (all at 5 %) were confident and wrong because the true basin was never descended into, so no rival was on
-    /// the table (docs/ACCURACY.md, window study). Longer windows keep `random_starts`: their J_w has far fewer
-    /// minima, and none of their confident results was wrong with 8.
+    /// found: with one seed solve and 8 random starts, 7 of the 12 564 confident single-epoch fits of the window
+    /// study (all at 5 % noise) were wrong, 5 of them because the true basin was never descended into, so no
+    /// rival was on the table; with 100, 2 of 12 486 remain, both with the true basin found but fitting worse by
+    /// just more than the rival threshold (docs/ACCURACY.md, window study). Longer windows keep `random_starts`:
+    /// their J_w has far fewer minima (2 of 45 186 confident 1–20-minute results were wrong, both with the true
+    /// basin found).
     pub fn random_starts_for(&self, epochs: usize) -> usize {
         if epochs == 1 {
             self.random_starts.max(self.snapshot.confidence_restarts)
