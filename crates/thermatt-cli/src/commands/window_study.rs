@@ -21,7 +21,9 @@
 //! √mean((e_i/σ_i)²) over confident results, e_i the angle error, σ_i the bound's 1σ (1 when the bound is attained).
 //!
 //! **MEKF** on the 20-minute windows: initialised from the weighted snapshot (1-epoch window fit) of the first
-//! epoch with its bound covariance (30° per axis when it has none), then sequential updates at every epoch,
+//! epoch with its bound covariance (30° per axis when it has none; an axis the bound leaves unobserved, yaw held in
+//! shadow, gets the filter's 30° prior, [`thermatt::filter::FilterConfig::unobserved_sigma_rad`]), then sequential
+//! updates at every epoch,
 //! without gyro (held in the true frame, q = 1e-10 rad²/s) and with a simulated gyro (reading the true mean body
 //! rate between epochs + bias (5, −3, 2)·1e-5 rad/s + white noise of ARW 1e-4 rad/√s). Reported: the final-epoch
 //! error p50/p95, the fraction beyond 5σ of the filter's own covariance, and the NIS per degree of freedom (first
@@ -144,6 +146,10 @@ pub struct Run {
     pub cost_per_dof: f64,
     /// Wall time of the fit (µs).
     pub micros: f64,
+    /// J_w of one descent from the truth minus the fit's best J_w: negative when the search missed a better
+    /// minimum (the true basin), between 0 and −2 ln Λ_min when the true basin is a plausible rival, larger when
+    /// the noise made another minimum fit better beyond the rival threshold (a genuine ambiguity).
+    pub true_basin_gap: f64,
 }
 
 /// One MEKF run on a 20-minute window.
@@ -179,6 +185,8 @@ pub struct FilterRun {
     pub failed: bool,
     /// The error, when it failed.
     pub error: String,
+    /// Axes of the initial covariance left unobserved that started with the prior (`Mekf::initial_prior_axes`).
+    pub prior_axes: usize,
 }
 
 /// One configuration's summary.
@@ -397,6 +405,49 @@ fn fit_window(
     window.fit(&WindowConfig::default(), &[], &mut rng).map_err(cmd)
 }
 
+/// J_w of one descent from the truth (reference epoch) in the same window as [`fit_window`], minus `best`.
+fn true_basin_gap(
+    pass: &Pass,
+    plates: &[Plate<f64>],
+    data: &Data,
+    frame: Frame,
+    truth: &Attitude<f64>,
+    best: f64,
+) -> Result<f64, CommandError> {
+    let models: Vec<PlateModel<'_, f64>> = pass.contexts.iter().map(|c| PlateModel::new(c, plates)).collect();
+    let epochs: Vec<WindowEpoch<'_, f64, PlateModel<'_, f64>>> = models
+        .iter()
+        .zip(&data.measured)
+        .zip(&data.sigma)
+        .zip(pass.times.iter().zip(&pass.b))
+        .map(|(((model, m), s), (&t, &b))| WindowEpoch {
+            model,
+            measured_w_m2: m,
+            sigma_w_m2: s,
+            time_s: t,
+            equatorial_to_orbital: b,
+        })
+        .collect();
+    let motion = match frame {
+        Frame::Inertial => Motion::inertial(),
+        Frame::Orbital => Motion::orbital(),
+    };
+    let window = Window::new(&epochs, motion, 0).map_err(cmd)?;
+    let defaults = WindowConfig::<f64>::default();
+    let only_truth = WindowConfig {
+        seed_epochs: 0,
+        random_starts: 0,
+        snapshot: thermatt::attitude::RestartConfig {
+            confidence_restarts: 0,
+            ..defaults.snapshot
+        },
+        ..defaults
+    };
+    let mut rng = stream(0, &[]);
+    let fit = window.fit(&only_truth, &[*truth], &mut rng).map_err(cmd)?;
+    Ok(fit.cost - best)
+}
+
 fn nadir_angle(a: &Attitude<f64>, b: &Attitude<f64>) -> f64 {
     let n = Vector3::new(0.0, -1.0, 0.0);
     (a.matrix_a() * n).angle(&(b.matrix_a() * n))
@@ -453,6 +504,7 @@ fn filter_run(
         rejected: 0,
         failed: true,
         error: String::new(),
+        prior_axes: 0,
     };
     let g = GyroNoise {
         angle_random_walk_rad2_s: 1e-8,
@@ -465,9 +517,10 @@ fn filter_run(
         gyro: gyro.then_some(g),
         ..FilterConfig::default()
     };
+    // The bound's rotation covariance as it is: `Mekf::new` gives an axis it leaves unobserved (yaw held in
+    // shadow: rank 2) the prior `FilterConfig::unobserved_sigma_rad` (30°); 30° per axis without a bound.
     let p0 = snap
         .bound
-        .filter(|b| b.rotation_covariance_rad2.cholesky().is_some())
         .map_or(Matrix3::identity() * 30f64.to_radians().powi(2), |b| {
             b.rotation_covariance_rad2
         });
@@ -481,6 +534,7 @@ fn filter_run(
             return out;
         }
     };
+    out.prior_axes = f.initial_prior_axes();
     for k in 0..pass.times.len() {
         if k > 0 {
             let (Some(&t), Some(b), Some(tp), Some(tk), Some(&tprev)) = (
@@ -551,6 +605,7 @@ fn one(
     let started = std::time::Instant::now();
     let fit = fit_window(&pass, &plates, &data, pass.times.len(), frame, seed, &path)?;
     let micros = started.elapsed().as_secs_f64() * 1e6;
+    let gap = true_basin_gap(&pass, &plates, &data, frame, &g.truth, fit.cost)?;
     let (error_deg, angle_error_deg, sigma_deg, angle_sigma_deg) = score(&fit, &g.truth);
     let run = Run {
         geometry: g.name.clone(),
@@ -570,6 +625,7 @@ fn one(
         candidates: fit.candidate_count,
         cost_per_dof: fit.verdict.cost_per_dof,
         micros,
+        true_basin_gap: gap,
     };
     let mut filters = Vec::new();
     if with_filter {
@@ -785,11 +841,11 @@ fn summary_csv(summaries: &[Summary]) -> String {
 }
 
 fn runs_csv(runs: &[Run]) -> String {
-    let mut s = String::from("geometry,reference,trial,minutes,frame,noise,sunlit,epochs,error_deg,err_pitch_deg,err_yaw_deg,err_roll_deg,sigma_deg,sigma_pitch_deg,sigma_yaw_deg,sigma_roll_deg,confident,doubt,candidates,cost_per_dof,micros\n");
+    let mut s = String::from("geometry,reference,trial,minutes,frame,noise,sunlit,epochs,error_deg,err_pitch_deg,err_yaw_deg,err_roll_deg,sigma_deg,sigma_pitch_deg,sigma_yaw_deg,sigma_roll_deg,confident,doubt,candidates,cost_per_dof,micros,true_basin_gap\n");
     for r in runs {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
             r.geometry,
             u8::from(r.reference),
             r.trial,
@@ -810,7 +866,8 @@ fn runs_csv(runs: &[Run]) -> String {
             r.doubt,
             r.candidates,
             r.cost_per_dof,
-            r.micros
+            r.micros,
+            r.true_basin_gap
         );
     }
     s
@@ -818,12 +875,12 @@ fn runs_csv(runs: &[Run]) -> String {
 
 fn filters_csv(filters: &[FilterRun]) -> String {
     let mut s = String::from(
-        "geometry,trial,frame,noise,sunlit,gyro,initial_confident,initial_error_deg,final_error_deg,final_sigma_deg,nis,dof,rejected,failed,error\n",
+        "geometry,trial,frame,noise,sunlit,gyro,initial_confident,initial_error_deg,final_error_deg,final_sigma_deg,nis,dof,rejected,failed,error,prior_axes\n",
     );
     for f in filters {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\",{}",
             f.geometry,
             f.trial,
             if f.inertial { "inertial" } else { "orbital" },
@@ -838,7 +895,8 @@ fn filters_csv(filters: &[FilterRun]) -> String {
             f.dof,
             f.rejected,
             u8::from(f.failed),
-            f.error.replace('"', "'")
+            f.error.replace('"', "'"),
+            f.prior_axes
         );
     }
     s
