@@ -486,9 +486,9 @@ fn an_inconsistent_fit_is_not_confident() {
 fn a_single_epoch_window_searches_like_the_weighted_snapshot_and_finds_the_rival() {
     // Case 1's orbit at u = 40°, 5 % noise (σ₀ 0.5 W/m²), uniformly random true attitudes: with the longer
     // windows' search (one snapshot seed solve + 8 random starts) these two snapshots were confident and more
-    // than 20° off, the true basin never descended into (found by scanning 1500 seeds: 7 failed so; with the
-    // wider search 5 of the 7 are no longer confident). With the snapshot solver's 100 random descents the true
-    // basin is on the table and the verdict no longer trusts the wrong minimum.
+    // than 20° off, no plausible rival on the table (found by scanning 1500 seeds: 7 failed so; with the wider
+    // search 5 of the 7 are no longer confident). With the snapshot solver's 100 random descents the true basin
+    // is on the table and the verdict no longer trusts the wrong minimum.
     let motion = Motion::inertial();
     let noise = NoiseModel::new(0.05, 0.5).unwrap();
     let pass = case1_pass(40.0, 0.0, 30.0);
