@@ -5,7 +5,7 @@
 use host_tests::fixtures_dir;
 use thermatt::estimator::Protection;
 use thermatt_cli::commands::simulate_pass::PassFile;
-use thermatt_cli::fault_injection::{checkpoints, inject, Outcome, Site, Tally};
+use thermatt_cli::fault_injection::{checkpoints, inject, Outcome, Site, Tallies, Tally};
 
 /// Injections per level: enough that a 1 % escape rate would show ~15 escapes (P(0 | 1 %) = e^-15).
 const INJECTIONS: u64 = 1500;
@@ -16,17 +16,13 @@ fn campaign(protection: Protection) -> (Tally, Vec<(Site, Tally)>) {
     pass.duration_s = 2400.0;
     let cps = checkpoints(&pass, protection, 150.0, 12).unwrap();
     assert!(cps.len() >= 8, "{} checkpoints", cps.len());
-    let mut total = Tally::default();
-    let mut sites: Vec<(Site, Tally)> = Site::all(protection).iter().map(|&s| (s, Tally::default())).collect();
+    let mut tallies = Tallies::default();
     for i in 0..INJECTIONS {
         let r = inject(&cps, protection, 2026, i);
-        total.add(r.outcome);
-        if let Some((_, t)) = sites.iter_mut().find(|(s, _)| *s == r.site) {
-            t.add(r.outcome);
-        }
+        tallies.add(r.site, r.outcome);
         assert_ne!(r.outcome, Outcome::Crash, "injection {i} at {:?} panicked", r.site);
     }
-    (total, sites)
+    (tallies.total, tallies.sites(protection).collect())
 }
 
 #[test]

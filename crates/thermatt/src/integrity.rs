@@ -19,6 +19,8 @@
 
 use nalgebra::{RealField, Vector3};
 
+#[cfg(feature = "upset-protection")]
+pub mod injection;
 mod words;
 
 /// CRC-32C (iSCSI / Castagnoli), table-driven with one 256-entry table (1 KiB of flash).

@@ -3,7 +3,7 @@
 
 use super::simulate_pass::PassFile;
 use super::{print_json, CommandError};
-use crate::fault_injection::{checkpoints, inject, Site, Tally, HARMLESS_DEG};
+use crate::fault_injection::{checkpoints, inject, Tallies, Tally, HARMLESS_DEG};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -78,15 +78,56 @@ impl Level {
     }
 }
 
+/// Counts per outcome, as printed in JSON (the core's [`Tally`]).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct Counts {
+    /// Injections.
+    pub injections: usize,
+    /// Harmless.
+    pub harmless: usize,
+    /// Detected.
+    pub detected: usize,
+    /// Rejected (no output).
+    pub rejected: usize,
+    /// Escaped.
+    pub escaped: usize,
+    /// Crashed.
+    pub crashed: usize,
+}
+
+impl From<Tally> for Counts {
+    fn from(t: Tally) -> Self {
+        let Tally {
+            injections,
+            harmless,
+            detected,
+            rejected,
+            escaped,
+            crashed,
+        } = t;
+        Counts {
+            injections,
+            harmless,
+            detected,
+            rejected,
+            escaped,
+            crashed,
+        }
+    }
+}
+
 /// The result of one protection level.
 #[derive(Debug, Clone, Serialize)]
 pub struct LevelResult {
     /// The level.
     pub protection: Level,
     /// All injections.
-    pub total: Tally,
-    /// Per site.
-    pub sites: Vec<(Site, Tally)>,
+    pub total: Counts,
+    /// Per site (its kebab-case name).
+    pub sites: Vec<(&'static str, Counts)>,
+    /// The tallies behind these counts.
+    #[serde(skip)]
+    pub tallies: Tallies,
 }
 
 /// Runs the campaign.
@@ -114,18 +155,18 @@ pub fn campaign(args: &FaultInjectArgs) -> Result<Vec<LevelResult>, CommandError
             })
             .collect();
         bar.finish_and_clear();
-        let mut total = Tally::default();
-        let mut sites: Vec<(Site, Tally)> = Site::all(protection).iter().map(|&s| (s, Tally::default())).collect();
+        let mut tallies = Tallies::default();
         for r in &records {
-            total.add(r.outcome);
-            if let Some((_, t)) = sites.iter_mut().find(|(s, _)| *s == r.site) {
-                t.add(r.outcome);
-            }
+            tallies.add(r.site, r.outcome);
         }
         out.push(LevelResult {
             protection: level,
-            total,
-            sites,
+            total: tallies.total.into(),
+            sites: tallies
+                .sites(protection)
+                .map(|(site, t)| (site.name(), t.into()))
+                .collect(),
+            tallies,
         });
     }
     Ok(out)
@@ -152,20 +193,20 @@ pub fn markdown(args: &FaultInjectArgs, results: &[LevelResult]) -> String {
     let pct = |t: &Tally, n: usize| format!("{:.3} %", 100.0 * t.rate(n));
     for r in results {
         let rows = r
-            .sites
-            .iter()
+            .tallies
+            .sites(r.protection.protection())
             .map(|(site, t)| (site.name(), t))
-            .chain(std::iter::once(("**all**", &r.total)));
+            .chain(std::iter::once(("**all**", r.tallies.total)));
         for (name, t) in rows {
             let _ = writeln!(
                 s,
                 "| {} | {name} | {} | {} | {} | {} | {} ({}) | {} |",
                 r.protection,
                 t.injections,
-                pct(t, t.harmless),
-                pct(t, t.detected),
-                pct(t, t.rejected),
-                pct(t, t.escaped),
+                pct(&t, t.harmless),
+                pct(&t, t.detected),
+                pct(&t, t.rejected),
+                pct(&t, t.escaped),
                 t.escaped,
                 t.crashed
             );
