@@ -7,4 +7,12 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=build.rs");
+    // thermatt-qemu-faults' build-time settings (read by `option_env!`).
+    for var in [
+        "THERMATT_FAULTS_INJECTIONS",
+        "THERMATT_FAULTS_LEVELS",
+        "THERMATT_FAULTS_SEED",
+    ] {
+        println!("cargo:rerun-if-env-changed={var}");
+    }
 }

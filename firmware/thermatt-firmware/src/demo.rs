@@ -311,11 +311,30 @@ pub fn case2_provider() -> Result<EpochProvider, DemoError> {
 /// construction temporaries leave the stack with it.
 #[inline(never)]
 pub fn case2_estimator(slots: &mut ChannelSlots) -> Result<FwEstimator<'_>, DemoError> {
-    let provider = case2_provider()?;
+    case2_estimator_in(slots, case2_config())
+}
+
+/// The configuration of [`case2_estimator`]: the pass's sample interval, r and restarts (warm: [`FW_WARM_RESTARTS`]),
+/// the default protection.
+pub fn case2_config() -> EstimatorConfig<f32> {
     let dt_s = Trace::CASE2_WINDOW_DT_US as f64 * 1e-6;
     let mut cfg = EstimatorConfig::<f32>::for_interval(dt_s, PASS_FUTURE_STEPS);
     cfg.warm_restarts = FW_WARM_RESTARTS;
     cfg.cold_restarts = PASS_COLD_RESTARTS;
+    cfg
+}
+
+/// [`case2_estimator`] with any channel storage and configuration `cfg` (e.g. owned slots, so that the estimator
+/// can be copied: the fault-injection harness's checkpoints).
+pub fn case2_estimator_in<C>(
+    slots: C,
+    cfg: EstimatorConfig<f32>,
+) -> Result<Estimator<f32, Xoshiro256PlusPlus, 0, C>, DemoError>
+where
+    C: AsRef<[Option<Channel<f32>>]> + AsMut<[Option<Channel<f32>>]>,
+{
+    let provider = case2_provider()?;
+    let dt_s = Trace::CASE2_WINDOW_DT_US as f64 * 1e-6;
     let mut est = Estimator::with_storage(slots, provider, cfg, Xoshiro256PlusPlus::seed_from_u64(PASS_SEED));
     let spec = thermatt::sensor::drtp1();
     let mut beck = BeckConfig::new(&spec, dt_s, PASS_SIGMA_K, PASS_FUTURE_STEPS);
@@ -421,6 +440,28 @@ pub fn run_estimator(
     summary.samples = sink.samples;
     summary.rejected = sink.rejected;
     Ok(summary)
+}
+
+/// Replays the case-2 window through the real front end (emulated MAX31856 chips → driver → acquisition, 1 s
+/// rounds) into `sink`, calling `after_round(sink, k)` after round `k`; returns the rounds run. The sample times
+/// are acquisition time: add [`Trace::CASE2_WINDOW_START_S`] for pass time. The estimator-agnostic form of
+/// [`run_estimator`]'s loop (the fault-injection harness drives its own estimator and checkpoints with it).
+pub fn replay_case2<S: TemperatureSink>(
+    sink: &mut S,
+    after_round: &mut dyn FnMut(&mut S, usize),
+) -> Result<u64, DemoError> {
+    let clock = SimClock::new();
+    let mut front_ends = case2_front_ends(&clock)?;
+    let mut acq = Acquisition::<CHANNELS>::new(Trace::CASE2_WINDOW_DT_US);
+    let mut delay = SimDelay(&clock);
+    let mut clk = &clock;
+    for k in 0..WINDOW_ROUNDS {
+        poll(&mut acq, &mut front_ends, &mut clk, &mut delay, sink);
+        after_round(sink, k);
+        let next = acq.next_due_us().unwrap_or(0);
+        clock.advance_us(next.saturating_sub(clock.get_us()));
+    }
+    Ok(acq.rounds())
 }
 
 /// The six emulated MAX31856 chips of the case-2 window, configured (type K, no averaging, 50 Hz, open-circuit
