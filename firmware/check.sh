@@ -6,6 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=never
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+# thermatt-qemu-faults at its CI size (1000 injections per level, all levels, seed 11): a campaign set in the
+# environment (README, "Fault injection on the target") must not leak into CI.
+unset THERMATT_FAULTS_INJECTIONS THERMATT_FAULTS_LEVELS THERMATT_FAULTS_SEED
 HOST="$(rustc -vV | sed -n 's/^host: //p')"
 step() { printf '\n== %s\n' "$*"; }
 
@@ -17,7 +20,7 @@ cargo clippy -p thermatt-firmware --features defmt --locked -- -D warnings
 cargo clippy -p thermatt-firmware --features emulator --locked -- -D warnings
 step "host tests of the library ($HOST)"
 cargo test -p thermatt-firmware --features emulator --target "$HOST" --locked
-step "build the QEMU binaries (thermatt-qemu, thermatt-qemu-estimator, thermatt-qemu-policy)"
+step "build the QEMU binaries (thermatt-qemu, thermatt-qemu-estimator, thermatt-qemu-policy, thermatt-qemu-faults)"
 cargo build -p thermatt-qemu --release --locked
 BIN="$CARGO_TARGET_DIR/thumbv7em-none-eabihf/release"
 qemu() {
@@ -39,6 +42,15 @@ THERMATT_QEMU_LOG="$LOG" cargo test -p thermatt-firmware --features emulator --t
 step "solver policies on the M4F (Smart against Faithful; a measurement, not held to the budget)"
 qemu thermatt-qemu-policy
 POLICY_LOG="$CARGO_TARGET_DIR/thermatt-qemu-policy.log"
+step "fault injection on the M4F (thermatt-qemu-faults: 1000 single-bit upsets per protection level; no -icount)"
+# Without -icount for speed (≈ 140 injections/s on an idle core, ≈ 30 s for the three levels): the campaign
+# counts outcomes, not instructions.
+FAULTS_LOG="$CARGO_TARGET_DIR/thermatt-qemu-faults.log"
+timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+    -semihosting-config enable=on,target=native -kernel "$BIN/thermatt-qemu-faults" > "$FAULTS_LOG"
+grep '^faults ' "$FAULTS_LOG"
+THERMATT_QEMU_FAULTS_LOG="$FAULTS_LOG" cargo test -p thermatt-firmware --features emulator --target "$HOST" \
+    --locked --test faults -- --nocapture
 step "resource budget"
 python3 check-budget.py --estimator-elf "$BIN/thermatt-qemu-estimator" --estimator-log "$EST_LOG" \
     --elf "$BIN/thermatt-qemu" --log "$LOG" --policy-log "$POLICY_LOG"
