@@ -103,11 +103,17 @@ fn qemu_fault_injection_meets_the_targets() {
         .map(|l| fields(l)["t"].parse().unwrap())
         .collect();
     assert!(times.len() >= 8, "{times:?}");
-    assert!(times.iter().any(|&t| t < 1300.0) && times.iter().any(|&t| t > 1322.0), "{times:?}");
+    assert!(
+        times.iter().any(|&t| t < 1300.0) && times.iter().any(|&t| t > 1322.0),
+        "{times:?}"
+    );
 
     let (full, full_sites) = &levels["full"];
     assert_eq!(full.escaped, 0, "FULL: {full:?} {full_sites:?}");
-    assert!(full.detected * 4 > full.injections, "FULL detects a large share: {full:?}");
+    assert!(
+        full.detected * 4 > full.injections,
+        "FULL detects a large share: {full:?}"
+    );
 
     let (standard, standard_sites) = &levels["standard"];
     for site in ["config", "state"] {
