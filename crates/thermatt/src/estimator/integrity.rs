@@ -315,6 +315,13 @@ where
         for m in 0..MAX_CHANNELS {
             self.verify_channel(m)?;
         }
+        self.verify_core()
+    }
+
+    /// Checks the seal of the estimator's own state (previous solution, newest sample time). Needed before
+    /// anything that re-seals it after a change ([`Estimator::push`]): re-sealing without checking would make a
+    /// corrupted warm start look valid to the next estimate.
+    pub(crate) fn verify_core(&mut self) -> Result<(), EstimatorError> {
         let computed = self.core_crc();
         if computed != self.seals.core {
             return Err(EstimatorError::StateCorrupted {

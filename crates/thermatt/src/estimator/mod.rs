@@ -646,8 +646,8 @@ where
 
     /// Feeds one sample to channel `index`; returns the inverse solver's flags on it.
     ///
-    /// With [`Protection::checksums`] the channel's state seal is verified first
-    /// ([`EstimatorError::StateCorrupted`]) and renewed after.
+    /// With [`Protection::checksums`] the channel's state seal and the seal of the estimator's own state (warm
+    /// start, newest sample time) are verified first ([`EstimatorError::StateCorrupted`]) and renewed after.
     pub fn push(&mut self, index: usize, sample: Sample<T>) -> Result<Flags, EstimatorError> {
         let count = self.count;
         let health = self.config.health;
@@ -657,6 +657,8 @@ where
         }
         if checksums {
             self.verify_channel(index)?;
+            // The core seal is renewed below: check it first, or a corrupted warm start would be re-sealed.
+            self.verify_core()?;
         }
         let ch = self
             .channels

@@ -154,3 +154,40 @@ fn self_check_catches_a_corrupted_aligned_flux() {
         Err(EstimatorError::SelfCheckFailed { .. })
     ));
 }
+
+#[test]
+fn a_push_does_not_reseal_a_corrupted_warm_start() {
+    // Found by the QEMU fault-injection campaign (4 escapes in 100 000 under FULL before the fix): a flip in the
+    // previous solution made the estimate fail, but the next push re-sealed the core state with the flip in it, and
+    // the estimate after that started from the corrupted warm start as if it were valid.
+    for protection in [Protection::STANDARD, Protection::FULL] {
+        let (mut e, t) = warmed(protection);
+        e.estimate(t).unwrap();
+        assert!(e.previous.is_some());
+        let bits = BitFlip::bits_of(&mut StateWordsOf(&mut e));
+        // The core words come last: the previous solution (t, three angles, the yaw flag), then the newest
+        // sample time (64 bits). Flip the previous solution's pitch sign bit.
+        let pitch_sign = bits - 64 - 1 - 3 * 64 + 63;
+        let before = e.previous.map(|p| p.attitude);
+        e.state_words(&mut BitFlip::at(pitch_sign));
+        assert_ne!(e.previous.map(|p| p.attitude), before, "the flip hit the warm start");
+        let t_next = t + 1.0;
+        assert!(
+            matches!(
+                e.push(0, Sample::new(t_next, 300.0)),
+                Err(EstimatorError::StateCorrupted { channel: None, .. })
+            ),
+            "{protection:?}: the push re-sealed a corrupted warm start"
+        );
+        assert!(matches!(e.estimate(t), Err(EstimatorError::StateCorrupted { .. })));
+    }
+}
+
+/// The state words as a [`crate::integrity::Visit`] value.
+struct StateWordsOf<'a>(&'a mut Estimator<f64, Xoshiro256PlusPlus>);
+
+impl crate::integrity::Visit for StateWordsOf<'_> {
+    fn visit<V: crate::integrity::Visitor>(&mut self, v: &mut V) {
+        self.0.state_words(v);
+    }
+}
