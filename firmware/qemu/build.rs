@@ -12,6 +12,7 @@ fn main() {
         "THERMATT_FAULTS_INJECTIONS",
         "THERMATT_FAULTS_LEVELS",
         "THERMATT_FAULTS_SEED",
+        "THERMATT_FAULTS_FIRST",
     ] {
         println!("cargo:rerun-if-env-changed={var}");
     }

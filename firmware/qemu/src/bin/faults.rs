@@ -21,7 +21,11 @@
 //! Build-time settings (environment variables read when the binary is compiled):
 //! * `THERMATT_FAULTS_INJECTIONS` — injections per level (default [`DEFAULT_INJECTIONS`], the CI size);
 //! * `THERMATT_FAULTS_LEVELS` — comma-separated levels among `none`, `standard`, `full` (default all three);
-//! * `THERMATT_FAULTS_SEED` — the seed of the injection stream (default 11).
+//! * `THERMATT_FAULTS_SEED` — the seed of the injection stream (default 11);
+//! * `THERMATT_FAULTS_FIRST` — the index of the first injection (default 0), to replay part of a campaign.
+//!
+//! Every escape is also printed, `faults_escape level=… index=… checkpoint=… site=… fraction=… evaluation=…`, so
+//! that it can be replayed (on the host: the same draw from `injection_seed(seed, index)`).
 #![no_std]
 #![no_main]
 
@@ -37,7 +41,7 @@ use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use thermatt::estimator::{Estimator, Protection};
 use thermatt::ihcp::Sample;
-use thermatt::integrity::injection::{self, Draw, Reference, Site, Tallies, Tally, FOLLOW_UP_SAMPLES};
+use thermatt::integrity::injection::{self, Draw, Outcome, Reference, Site, Tallies, Tally, FOLLOW_UP_SAMPLES};
 use thermatt_firmware::acquisition::{ChannelSample, TemperatureSink};
 use thermatt_firmware::demo::{self, ChannelSlots};
 use thermatt_firmware::emulator::Trace;
@@ -52,6 +56,8 @@ const DEFAULT_INJECTIONS: u64 = 1000;
 const INJECTIONS: u64 = parse_u64(option_env!("THERMATT_FAULTS_INJECTIONS"), DEFAULT_INJECTIONS);
 /// The seed of the injection stream.
 const SEED: u64 = parse_u64(option_env!("THERMATT_FAULTS_SEED"), 11);
+/// The index of the first injection (to replay part of a campaign: injection `i` depends only on the seed and `i`).
+const FIRST: u64 = parse_u64(option_env!("THERMATT_FAULTS_FIRST"), 0);
 /// The levels to run.
 const LEVELS: &str = match option_env!("THERMATT_FAULTS_LEVELS") {
     Some(s) => s,
@@ -270,7 +276,7 @@ fn level(
     let cps: &[Checkpoint] = unsafe { core::slice::from_raw_parts(cps.as_ptr().cast::<Checkpoint>(), taken) };
     let mut tallies = Tallies::default();
     let t0 = rt::ticks();
-    for i in 0..INJECTIONS {
+    for i in FIRST..FIRST.saturating_add(INJECTIONS) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(injection::injection_seed(SEED, i));
         let draw = Draw::new(&mut rng, protection, cps.len(), |c| {
             cps.get(c).map_or(1, |cp| cp.reference.evaluations)
@@ -281,13 +287,25 @@ fn level(
         work.clone_from(&cp.est);
         let outcome = injection::run(work, cp.t_s, cp.follow(), &cp.reference, &draw);
         tallies.add(draw.site, outcome);
-        if (i + 1) % PROGRESS_EVERY == 0 {
+        if outcome == Outcome::Escaped {
+            let mut l = rt::Line::new();
+            let _ = write!(
+                l,
+                "faults_escape level={name} index={i} checkpoint={} site={} fraction={} evaluation={}",
+                draw.checkpoint,
+                draw.site.name(),
+                draw.fraction,
+                draw.evaluation
+            );
+            l.emit(out);
+        }
+        if (i + 1 - FIRST) % PROGRESS_EVERY == 0 {
             let mut l = rt::Line::new();
             let t = tallies.total;
             let _ = write!(
                 l,
                 "faults_progress level={name} done={} detected={} escaped={}",
-                i + 1,
+                i + 1 - FIRST,
                 t.detected,
                 t.escaped
             );
@@ -298,7 +316,7 @@ fn level(
     let mut l = rt::Line::new();
     let _ = write!(l, "faults level={name} ");
     let _ = write_tally(&mut l, &tallies.total);
-    let _ = write!(l, " checkpoints={taken} seed={SEED} ticks_ns={ticks_ns}");
+    let _ = write!(l, " checkpoints={taken} seed={SEED} first={FIRST} ticks_ns={ticks_ns}");
     l.emit(out);
     for (site, t) in tallies.sites(protection) {
         let mut l = rt::Line::new();
