@@ -8,7 +8,7 @@ export CARGO_TERM_COLOR=never
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 # thermatt-qemu-faults at its CI size (1000 injections per level, all levels, seed 11): a campaign set in the
 # environment (README, "Fault injection on the target") must not leak into CI.
-unset THERMATT_FAULTS_INJECTIONS THERMATT_FAULTS_LEVELS THERMATT_FAULTS_SEED
+unset THERMATT_FAULTS_INJECTIONS THERMATT_FAULTS_LEVELS THERMATT_FAULTS_SEED THERMATT_FAULTS_FIRST
 HOST="$(rustc -vV | sed -n 's/^host: //p')"
 step() { printf '\n== %s\n' "$*"; }
 
