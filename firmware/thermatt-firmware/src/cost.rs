@@ -24,17 +24,13 @@ use thermatt::attitude::{
     qualify, solve, AttitudeError, Bound, Doubt, Loss, Motion, NoiseModel, PlateModel, Problem, RestartConfig,
     Solution, Verdict, Window, WindowConfig, WindowEpoch, WindowError, WindowFit,
 };
-use thermatt::epoch::EpochGeometry;
-use thermatt::flux::{
-    absorbed, cubesat6, AlbedoModel, CompactEpochContext, FluxEnvironment, FluxError, FluxSample, Plate,
-};
+use thermatt::flux::{absorbed, cubesat6, CompactEpochContext, FluxError, FluxSample, Plate};
 use thermatt::frames::{Attitude, FramesError};
 use thermatt::nalgebra::Matrix3;
 use thermatt::orbit::{KeplerOrbit, OrbitElements};
-use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
-use thermatt::sun::{FluxDistance, SunModel};
+use thermatt::planet::Planet;
 
-use crate::demo::{DemoError, SolveCase, CASES};
+use crate::demo::{dissertation_context, DemoError, SolveCase, CASES};
 
 /// Random restarts of every snapshot solve (the dissertation's count; the host bench's).
 pub const SNAPSHOT_RESTARTS: usize = 1000;
@@ -188,25 +184,9 @@ pub struct WindowPass {
 }
 
 /// One epoch's geometry (f64) and compact f32 context.
-#[inline(never)]
 fn window_epoch(orbit: &KeplerOrbit, t: f64) -> Result<(CompactEpochContext<f32>, Matrix3<f64>), DemoError> {
-    let planet = Planet::Earth;
     let state = orbit.state_at_time_since_node(t)?;
-    let sun = SunModel::Equinox {
-        days_since_vernal_equinox: t / 86400.0,
-    }
-    .geometry(planet)?;
-    let g = EpochGeometry::new(
-        planet,
-        &state,
-        &sun,
-        SOLAR_CONSTANT_DISSERTATION_W_M2,
-        FluxDistance::Mean,
-    )?;
-    let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
-        .with_albedo_model(AlbedoModel::Dissertation);
-    let ctx = CompactEpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?;
-    Ok((ctx, g.b_matrix))
+    dissertation_context(&state, t / 86400.0)
 }
 
 impl WindowPass {

@@ -30,7 +30,8 @@ use thermatt::flux::{
 };
 use thermatt::frames::{Attitude, FramesError};
 use thermatt::ihcp::{choose_future_steps, BeckConfig, IhcpError, PlateEstimator, Sample, PLATE_R_MAX};
-use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError};
+use thermatt::nalgebra::Matrix3;
+use thermatt::orbit::{KeplerOrbit, OrbitElements, OrbitError, OrbitState};
 use thermatt::planet::{Planet, SOLAR_CONSTANT_DISSERTATION_W_M2};
 use thermatt::sun::{FluxDistance, SunError, SunModel};
 
@@ -368,6 +369,32 @@ where
         est.add_channel(&spec, p.normal_body(), beck)?;
     }
     Ok(est)
+}
+
+/// The compact f32 flux context and B (equatorial → orbital) of an Earth epoch at `state`, `days` after the vernal
+/// equinox, with the dissertation's S₀, mean flux distance and albedo model (geometry in f64). Not inlined, so that
+/// its frame (the core builds the ≈ 6 KB context by value) is released before a solver runs.
+#[inline(never)]
+pub fn dissertation_context(
+    state: &OrbitState,
+    days: f64,
+) -> Result<(CompactEpochContext<f32>, Matrix3<f64>), DemoError> {
+    let planet = Planet::Earth;
+    let sun = SunModel::Equinox {
+        days_since_vernal_equinox: days,
+    }
+    .geometry(planet)?;
+    let g = EpochGeometry::new(
+        planet,
+        state,
+        &sun,
+        SOLAR_CONSTANT_DISSERTATION_W_M2,
+        FluxDistance::Mean,
+    )?;
+    let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
+        .with_albedo_model(AlbedoModel::Dissertation);
+    let ctx = CompactEpochContext::<f32>::new(&env, &g.b_matrix, &g.sun_eq, g.radius_m)?;
+    Ok((ctx, g.b_matrix))
 }
 
 /// One attitude estimate of the pipeline (or why there is none at that time).
@@ -736,25 +763,7 @@ impl SolveCase {
         let [raan, inc, argp, u] = spec.angles_deg;
         let orbit = KeplerOrbit::new(OrbitElements::from_km_deg(hp, ha, raan, inc, argp), &constants)?
             .state_at_arg_latitude(u.to_radians())?;
-        let sun = SunModel::Equinox {
-            days_since_vernal_equinox: spec.days,
-        }
-        .geometry(planet)?;
-        let g = EpochGeometry::new(
-            planet,
-            &orbit,
-            &sun,
-            SOLAR_CONSTANT_DISSERTATION_W_M2,
-            FluxDistance::Mean,
-        )?;
-        let env = FluxEnvironment::for_planet(&g.planet_constants, g.solar_flux_w_m2)
-            .with_albedo_model(AlbedoModel::Dissertation);
-        Ok(CompactEpochContext::<f32>::new(
-            &env,
-            &g.b_matrix,
-            &g.sun_eq,
-            g.radius_m,
-        )?)
+        Ok(dissertation_context(&orbit, spec.days)?.0)
     }
 
     /// Builds the case by value (host use).

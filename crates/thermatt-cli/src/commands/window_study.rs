@@ -368,6 +368,35 @@ fn simulate(
     Ok(d)
 }
 
+/// The window epochs of `pass` with `data`'s measured fluxes and σ, one per model (the first `models.len()`).
+fn window_epochs<'a>(
+    models: &'a [PlateModel<'a, f64>],
+    pass: &'a Pass,
+    data: &'a Data,
+) -> Vec<WindowEpoch<'a, f64, PlateModel<'a, f64>>> {
+    models
+        .iter()
+        .zip(&data.measured)
+        .zip(&data.sigma)
+        .zip(pass.times.iter().zip(&pass.b))
+        .map(|(((model, m), s), (&t, &b))| WindowEpoch {
+            model,
+            measured_w_m2: m,
+            sigma_w_m2: s,
+            time_s: t,
+            equatorial_to_orbital: b,
+        })
+        .collect()
+}
+
+/// The attitude motion of `frame`: fixed in it.
+fn motion(frame: Frame) -> Motion<f64> {
+    match frame {
+        Frame::Inertial => Motion::inertial(),
+        Frame::Orbital => Motion::orbital(),
+    }
+}
+
 fn fit_window(
     pass: &Pass,
     plates: &[Plate<f64>],
@@ -383,24 +412,8 @@ fn fit_window(
         .take(count)
         .map(|c| PlateModel::new(c, plates))
         .collect();
-    let epochs: Vec<WindowEpoch<'_, f64, PlateModel<'_, f64>>> = models
-        .iter()
-        .zip(&data.measured)
-        .zip(&data.sigma)
-        .zip(pass.times.iter().zip(&pass.b))
-        .map(|(((model, m), s), (&t, &b))| WindowEpoch {
-            model,
-            measured_w_m2: m,
-            sigma_w_m2: s,
-            time_s: t,
-            equatorial_to_orbital: b,
-        })
-        .collect();
-    let motion = match frame {
-        Frame::Inertial => Motion::inertial(),
-        Frame::Orbital => Motion::orbital(),
-    };
-    let window = Window::new(&epochs, motion, 0).map_err(cmd)?;
+    let epochs = window_epochs(&models, pass, data);
+    let window = Window::new(&epochs, motion(frame), 0).map_err(cmd)?;
     let mut rng = stream(rng_seed ^ 0x5749_4e44, path);
     window.fit(&WindowConfig::default(), &[], &mut rng).map_err(cmd)
 }
@@ -415,24 +428,8 @@ fn true_basin_gap(
     best: f64,
 ) -> Result<f64, CommandError> {
     let models: Vec<PlateModel<'_, f64>> = pass.contexts.iter().map(|c| PlateModel::new(c, plates)).collect();
-    let epochs: Vec<WindowEpoch<'_, f64, PlateModel<'_, f64>>> = models
-        .iter()
-        .zip(&data.measured)
-        .zip(&data.sigma)
-        .zip(pass.times.iter().zip(&pass.b))
-        .map(|(((model, m), s), (&t, &b))| WindowEpoch {
-            model,
-            measured_w_m2: m,
-            sigma_w_m2: s,
-            time_s: t,
-            equatorial_to_orbital: b,
-        })
-        .collect();
-    let motion = match frame {
-        Frame::Inertial => Motion::inertial(),
-        Frame::Orbital => Motion::orbital(),
-    };
-    let window = Window::new(&epochs, motion, 0).map_err(cmd)?;
+    let epochs = window_epochs(&models, pass, data);
+    let window = Window::new(&epochs, motion(frame), 0).map_err(cmd)?;
     let defaults = WindowConfig::<f64>::default();
     let only_truth = WindowConfig {
         seed_epochs: 0,
