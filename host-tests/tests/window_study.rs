@@ -18,6 +18,7 @@ fn args(threads: usize) -> WindowStudyArgs {
         output: PathBuf::from("unused"),
         small: false,
         no_progress: true,
+        min_lr: None,
     }
 }
 

@@ -166,6 +166,19 @@ fn loss_name(l: &Loss<f64>) -> &'static str {
 }
 
 /// Signed per-angle errors (rad) and the rotation error (deg, body-nadir angle when yaw is held).
+/// More than [`WRONG_DEG`] off, or more than [`WRONG_SIGMAS`] predicted total 1σ (`total_deg`; a run without a
+/// bound counts as wrong).
+fn is_wrong(error_deg: f64, total_deg: f64) -> bool {
+    error_deg > WRONG_DEG || !total_deg.is_finite() || error_deg > WRONG_SIGMAS * total_deg
+}
+
+impl ConfRun {
+    /// Wrong (confident or not): see [`WRONG_DEG`] and [`WRONG_SIGMAS`].
+    pub fn is_wrong(&self) -> bool {
+        is_wrong(self.error_deg, self.total_sigma_deg)
+    }
+}
+
 fn angle_errors(est: &Attitude<f64>, truth: &Attitude<f64>, yaw: bool) -> ([f64; 3], f64) {
     let e = crate::accuracy::errors(est, truth, yaw);
     let d = [
@@ -199,7 +212,7 @@ fn score(
         .filter(|c| c.attitude.rotation_angle_to(&sol.attitude) > 1f64.to_radians())
         .map(|c| c.likelihood_ratio)
         .fold(0.0, f64::max);
-    let wrong = rot > WRONG_DEG || !total.is_finite() || rot > WRONG_SIGMAS * total;
+    let wrong = is_wrong(rot, total);
     let (be, ba) = match baseline {
         Some(b) => (angle_errors(&b.attitude, &scene.truth, b.determined[1]).1, b.ambiguous),
         None => (f64::NAN, false),
@@ -381,6 +394,132 @@ fn rate(k: usize, n: usize) -> f64 {
     }
 }
 
+/// Per angle (pitch, yaw, roll), the RMS of (angle error / predicted 1σ) over `runs` with a finite positive σ
+/// (NaN when none has one).
+fn efficiency<'a>(runs: impl Iterator<Item = &'a ConfRun> + Clone) -> [f64; 3] {
+    let mut eff = [f64::NAN; 3];
+    for (i, slot) in eff.iter_mut().enumerate() {
+        let z: Vec<f64> = runs
+            .clone()
+            .filter_map(|r| {
+                let s = r.sigma_rad.get(i).copied()?;
+                let e = r.angle_error_rad.get(i).copied()?;
+                (s.is_finite() && s > 0.0).then(|| (e / s).powi(2))
+            })
+            .collect();
+        if !z.is_empty() {
+            *slot = (z.iter().sum::<f64>() / z.len() as f64).sqrt();
+        }
+    }
+    eff
+}
+
+/// The one-sided 95 % Clopper–Pearson upper bound of a rate with `k` events in `n` trials: the p at which
+/// P(X ≤ k | n, p) = 0.05 (bisection on the binomial CDF, summed in logs). NaN for `n = 0`.
+pub fn upper95(k: usize, n: usize) -> f64 {
+    if n == 0 {
+        return f64::NAN;
+    }
+    if k >= n {
+        return 1.0;
+    }
+    if k == 0 {
+        return 1.0 - 0.05_f64.powf(1.0 / n as f64);
+    }
+    let cdf = |p: f64| {
+        let (lp, lq) = (p.ln(), (-p).ln_1p());
+        let mut log_c = 0.0;
+        let mut sum = 0.0;
+        for i in 0..=k {
+            if i > 0 {
+                log_c += ((n - i + 1) as f64).ln() - (i as f64).ln();
+            }
+            sum += (log_c + i as f64 * lp + (n - i) as f64 * lq).exp();
+        }
+        sum
+    };
+    let (mut lo, mut hi) = (k as f64 / n as f64, 1.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) > 0.05 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Rival thresholds below the campaign's at which `summary_csv` re-counts the confident-wrong results from the
+/// per-run fields (a lower threshold can only take the confident mark away, so it needs no re-solve).
+const LOWER_THRESHOLDS: [(f64, &str); 3] = [(3e-3, "3e-3"), (1e-3, "1e-3"), (1e-4, "1e-4")];
+
+/// The per-level summary of the least-squares runs for `<stem>-summary.csv`: runs, confident, confident-wrong
+/// with its rate and 95 % upper bounds (over all runs and over the confident ones), the not-confident rate, the
+/// efficiency per angle (with and without the confident-wrong results), the wrong results (confident or not),
+/// and the confident-wrong count at each rival threshold below `min_lr` (with the not-confident rate at the first
+/// of them).
+pub fn summary_csv(runs: &[ConfRun], noise: &[f64], min_lr: f64) -> String {
+    let lower: Vec<(f64, &str)> = LOWER_THRESHOLDS.into_iter().filter(|(t, _)| *t < min_lr).collect();
+    let mut o = String::from("noise,regime,runs,confident,confident_wrong,confident_wrong_rate,upper95_over_runs,upper95_over_confident,not_confident_rate,eff_pitch,eff_yaw,eff_roll,eff_pitch_excl_wrong,eff_yaw_excl_wrong,eff_roll_excl_wrong,wrong_results");
+    for (_, name) in &lower {
+        let _ = write!(o, ",cw_lr_{name}");
+    }
+    if let Some((_, name)) = lower.iter().find(|(t, _)| *t <= 1e-3) {
+        let _ = write!(o, ",not_confident_lr_{name}");
+    }
+    o.push('\n');
+    let f = |x: f64, dec: usize| {
+        if x.is_nan() {
+            "nan".to_string()
+        } else {
+            format!("{x:.dec$}")
+        }
+    };
+    for &d in noise {
+        for (regime, lit) in [("sunlit", true), ("shadow", false)] {
+            let sel: Vec<&ConfRun> = runs
+                .iter()
+                .filter(|r| r.noise == d && r.loss == "ls" && r.sunlit == lit)
+                .collect();
+            if sel.is_empty() {
+                continue;
+            }
+            let n = sel.len();
+            let conf: Vec<&ConfRun> = sel.iter().copied().filter(|r| r.confident).collect();
+            let cw = conf.iter().filter(|r| r.confident_wrong).count();
+            let eff = efficiency(conf.iter().copied());
+            let eff_ok = efficiency(conf.iter().copied().filter(|r| !r.confident_wrong));
+            let _ = write!(
+                o,
+                "{d},{regime},{n},{},{cw},{},{},{},{},{},{},{},{},{},{},{}",
+                conf.len(),
+                f(rate(cw, n), 6),
+                f(upper95(cw, n), 6),
+                f(upper95(cw, conf.len()), 6),
+                f(rate(n - conf.len(), n), 6),
+                f(eff[0], 4),
+                f(eff[1], 4),
+                f(eff[2], 4),
+                f(eff_ok[0], 4),
+                f(eff_ok[1], 4),
+                f(eff_ok[2], 4),
+                sel.iter().filter(|r| r.is_wrong()).count()
+            );
+            for (t, _) in &lower {
+                let k = conf.iter().filter(|r| r.confident_wrong && r.max_rival_lr < *t).count();
+                let _ = write!(o, ",{k}");
+            }
+            if let Some((t, _)) = lower.iter().find(|(t, _)| *t <= 1e-3) {
+                let still = conf.iter().filter(|r| r.max_rival_lr < *t).count();
+                let _ = write!(o, ",{}", f(rate(n - still, n), 6));
+            }
+            o.push('\n');
+        }
+    }
+    o
+}
+
 /// Summaries per noise level, loss and regime.
 pub fn summarise(runs: &[ConfRun], noise: &[f64]) -> Vec<ConfSummary> {
     let mut out = Vec::new();
@@ -399,20 +538,7 @@ pub fn summarise(runs: &[ConfRun], noise: &[f64]) -> Vec<ConfSummary> {
                 let ce: Vec<f64> = conf.iter().map(|r| r.error_deg).collect();
                 let all: Vec<f64> = sel.iter().map(|r| r.error_deg).collect();
                 let be: Vec<f64> = sel.iter().map(|r| r.baseline_error_deg).collect();
-                let mut eff = [f64::NAN; 3];
-                for (i, slot) in eff.iter_mut().enumerate() {
-                    let z: Vec<f64> = conf
-                        .iter()
-                        .filter_map(|r| {
-                            let s = r.sigma_rad.get(i).copied()?;
-                            let e = r.angle_error_rad.get(i).copied()?;
-                            (s.is_finite() && s > 0.0).then(|| (e / s).powi(2))
-                        })
-                        .collect();
-                    if !z.is_empty() {
-                        *slot = (z.iter().sum::<f64>() / z.len() as f64).sqrt();
-                    }
-                }
+                let eff = efficiency(conf.iter().map(|r| **r));
                 let count = |f: &dyn Fn(&ConfRun) -> bool| sel.iter().filter(|r| f(r)).count();
                 out.push(ConfSummary {
                     noise: d,
@@ -564,7 +690,8 @@ pub fn runs_csv(runs: &[ConfRun]) -> String {
     o
 }
 
-/// Runs the campaign and writes `<stem>.md` and `<stem>-runs.csv` into `out`; returns the Markdown.
+/// Runs the campaign and writes `<stem>.md`, `<stem>-runs.csv`, `<stem>-summary.csv` and `<stem>-wrong.csv` into
+/// `out`; returns the Markdown.
 pub fn run(s: &Settings, out: &Path, stem: &str, progress: bool) -> Result<String, CommandError> {
     let bar = if progress {
         indicatif::ProgressBar::with_draw_target(Some(0), indicatif::ProgressDrawTarget::stderr())
@@ -577,5 +704,37 @@ pub fn run(s: &Settings, out: &Path, stem: &str, progress: bool) -> Result<Strin
     let md = markdown(s, &sums);
     crate::accuracy::write_text(&out.join(format!("{stem}.md")), &md)?;
     crate::accuracy::write_text(&out.join(format!("{stem}-runs.csv")), &runs_csv(&runs))?;
+    let min_lr = s.confidence.min_likelihood_ratio;
+    crate::accuracy::write_text(
+        &out.join(format!("{stem}-summary.csv")),
+        &summary_csv(&runs, &s.noise, min_lr),
+    )?;
+    let wrong: Vec<ConfRun> = runs.iter().filter(|r| r.is_wrong()).cloned().collect();
+    crate::accuracy::write_text(&out.join(format!("{stem}-wrong.csv")), &runs_csv(&wrong))?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::upper95;
+
+    #[test]
+    fn the_binomial_upper_bound_matches_an_independent_implementation() {
+        // scipy.stats.beta.ppf(0.95, k + 1, n − k) (scipy 1.17.1), the exact one-sided Clopper–Pearson bound. The
+        // bisection runs to f64 resolution; 1e-9 relative allows for the CDF's summed rounding.
+        for (k, n, want) in [
+            (0, 3196, 0.000_936_898_843_950_767_5),
+            (1, 3196, 0.001_483_443_958_380_751),
+            (2, 3196, 0.001_968_574_411_964_906),
+            (1, 3155, 0.001_502_710_239_923_695_7),
+            (3, 12784, 0.000_606_399_801_134_593_8),
+            (5, 100, 0.102_253_377_643_274_5),
+            (0, 1, 0.95),
+        ] {
+            let got = upper95(k, n);
+            assert!((got - want).abs() <= 1e-9 * want, "{k} of {n}: {got} against {want}");
+        }
+        assert!(upper95(0, 0).is_nan());
+        assert_eq!(upper95(4, 4), 1.0);
+    }
 }

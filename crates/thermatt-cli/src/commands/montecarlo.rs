@@ -57,7 +57,8 @@ pub struct MonteCarloArgs {
     #[arg(long)]
     pub json: bool,
     /// Issue 12: run the weighted fit with its bound and verdict beside the unweighted baseline, over the nine
-    /// reference cases (`--draws` each) and `--geometries` random ones; writes `<stem>.md` and `<stem>-runs.csv`.
+    /// reference cases (`--draws` each) and `--geometries` random ones; writes `<stem>.md`, `<stem>-runs.csv`,
+    /// `<stem>-summary.csv` (per level, with 95 % bounds) and `<stem>-wrong.csv` (every wrong result).
     #[arg(long)]
     pub confidence: bool,
     /// `--confidence`: noise draws per level for each reference case (0: random geometries only).

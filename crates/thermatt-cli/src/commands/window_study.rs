@@ -88,6 +88,9 @@ pub struct WindowStudyArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// The verdict's rival threshold Λ_min, in (0, 1) (default: the library's, `ConfidenceConfig::default`).
+    #[arg(long)]
+    pub min_lr: Option<f64>,
 }
 
 /// A geometry to propagate: Kepler elements, the start, the date and the truth at the first epoch.
@@ -397,14 +400,25 @@ fn motion(frame: Frame) -> Motion<f64> {
     }
 }
 
+/// The window fit's configuration: the library's, with `--min-lr` as the rival threshold of the window's verdict
+/// and of its snapshot seeds.
+fn window_config(args: &WindowStudyArgs) -> WindowConfig<f64> {
+    let mut config = WindowConfig::default();
+    if let Some(lr) = args.min_lr {
+        config.confidence.min_likelihood_ratio = lr;
+        config.snapshot.confidence.min_likelihood_ratio = lr;
+    }
+    config
+}
+
+/// The window fit of the first `count` epochs of `pass`, seeded by (`rng_seed`, `path`).
 fn fit_window(
+    config: &WindowConfig<f64>,
     pass: &Pass,
     plates: &[Plate<f64>],
     data: &Data,
-    count: usize,
-    frame: Frame,
-    rng_seed: u64,
-    path: &[u64],
+    (count, frame): (usize, Frame),
+    (rng_seed, path): (u64, &[u64]),
 ) -> Result<WindowFit<f64>, CommandError> {
     let models: Vec<PlateModel<'_, f64>> = pass
         .contexts
@@ -415,7 +429,7 @@ fn fit_window(
     let epochs = window_epochs(&models, pass, data);
     let window = Window::new(&epochs, motion(frame), 0).map_err(cmd)?;
     let mut rng = stream(rng_seed ^ 0x5749_4e44, path);
-    window.fit(&WindowConfig::default(), &[], &mut rng).map_err(cmd)
+    window.fit(config, &[], &mut rng).map_err(cmd)
 }
 
 /// J_w of one descent from the truth (reference epoch) in the same window as [`fit_window`], minus `best`.
@@ -600,7 +614,8 @@ fn one(
     let path = [gi as u64, trial as u64, li as u64, fi as u64, ni as u64];
     let data = simulate(&pass, &plates, &g.truth, frame, noise, seed, &path)?;
     let started = std::time::Instant::now();
-    let fit = fit_window(&pass, &plates, &data, pass.times.len(), frame, seed, &path)?;
+    let config = window_config(args);
+    let fit = fit_window(&config, &pass, &plates, &data, (pass.times.len(), frame), (seed, &path))?;
     let micros = started.elapsed().as_secs_f64() * 1e6;
     let gap = true_basin_gap(&pass, &plates, &data, frame, &g.truth, fit.cost)?;
     let (error_deg, angle_error_deg, sigma_deg, angle_sigma_deg) = score(&fit, &g.truth);
@@ -626,7 +641,7 @@ fn one(
     };
     let mut filters = Vec::new();
     if with_filter {
-        let snap = fit_window(&pass, &plates, &data, 1, frame, seed ^ 1, &path)?;
+        let snap = fit_window(&config, &pass, &plates, &data, (1, frame), (seed ^ 1, &path))?;
         for gyro in [false, true] {
             let rng = stream(
                 seed ^ 0x4d45_4b46,
@@ -922,6 +937,11 @@ pub fn campaign(args: &WindowStudyArgs) -> Result<Report, CommandError> {
         a.geometries = 4;
         a.minutes = vec![0.0, 5.0];
         a.noise = vec![0.03];
+    }
+    if let Some(lr) = a.min_lr {
+        if !(lr > 0.0 && lr < 1.0) {
+            return Err(CommandError(format!("--min-lr {lr} must be in (0, 1)")));
+        }
     }
     if !(a.step.is_finite() && a.step > 0.0) {
         return Err(CommandError(format!("--step {} must be > 0", a.step)));

@@ -30,17 +30,19 @@ pub struct ConfidenceConfig<T> {
 }
 
 impl<T: RealField + Copy> Default for ConfidenceConfig<T> {
-    /// Λ ≥ 10⁻² (ΔJ_w ≤ 9.2) is plausible; J_w/dof ≤ 4; total 1σ ≤ 5°.
+    /// Λ ≥ 10⁻³ (ΔJ_w ≤ 13.8) is plausible; J_w/dof ≤ 4; total 1σ ≤ 5°.
     ///
     /// Calibrated by `thermatt montecarlo --confidence` (docs/ACCURACY.md, "Weighted fit, information bound and
-    /// confidence"): over 2360 weighted snapshots at 0.5–5 % noise every result more than 20° or 5σ off had a
-    /// rival with Λ ≥ 0.17, so 10⁻² leaves a factor 17 (ΔJ_w margin 5.7) below the smallest. J_w/dof ≤ 4 rejects a
-    /// correct model with probability P(χ²₃ > 12) = 0.7 % (six sensors, three angles) and catches a noise model
-    /// that understates the noise by half or more. 5° total 1σ is the precision below which an answer is worth
-    /// calling confident against the dissertation's 1–8° accuracy.
+    /// confidence"). The first threshold, 10⁻², let 3 of 12 784 sunlit snapshots (seed 2026, 4000 random
+    /// geometries) through as confident and wrong, each with its rival on the table at Λ = 1.6–9.2·10⁻³; on a fresh
+    /// campaign (seed 2027, the same size) 10⁻³ left none at 1, 3 and 5 % noise (0 of 3155 sunlit snapshots each:
+    /// 95 % upper bound 0.095 %), at the price of 6.2 / 17.7 / 29.4 % of sunlit snapshots not confident.
+    /// J_w/dof ≤ 4 rejects a correct model with probability P(χ²₃ > 12) = 0.7 % (six sensors, three angles) and
+    /// catches a noise model that understates the noise by half or more. 5° total 1σ is the precision below which
+    /// an answer is worth calling confident against the dissertation's 1–8° accuracy.
     fn default() -> Self {
         ConfidenceConfig {
-            min_likelihood_ratio: convert(1e-2),
+            min_likelihood_ratio: convert(1e-3),
             max_cost_per_dof: convert(4.0),
             max_sigma_rad: convert(5.0_f64.to_radians()),
         }
