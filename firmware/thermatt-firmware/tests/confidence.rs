@@ -4,6 +4,8 @@
 //! (the same f32 code with the same `libm`, as in `tests/demo.rs`).
 #![cfg(all(not(target_os = "none"), feature = "emulator"))]
 
+mod common;
+
 use thermatt_firmware::cost::{self, Outcome, Snapshot, WindowPass, WINDOW_LENGTHS};
 
 fn host_lines() -> Vec<(String, Outcome)> {
@@ -84,11 +86,9 @@ fn cost_scenario_solves_are_the_intended_ones() {
 
 #[test]
 fn qemu_cost_results_match_the_host_run() {
-    let Some(path) = std::env::var_os("THERMATT_QEMU_CONFIDENCE_LOG") else {
-        println!("THERMATT_QEMU_CONFIDENCE_LOG not set: run firmware/check.sh to compare a QEMU run");
+    let Some(log) = common::qemu_log("THERMATT_QEMU_CONFIDENCE_LOG") else {
         return;
     };
-    let log = std::fs::read_to_string(&path).unwrap();
     let target: Vec<&str> = log
         .lines()
         .filter(|l| l.starts_with("cost "))

@@ -11,6 +11,8 @@
 //!   allows 1e-3 W/m² and 1e-3° and reports the largest difference.
 #![cfg(all(not(target_os = "none"), feature = "emulator"))]
 
+mod common;
+
 use thermatt_firmware::demo::{self, SolveCase, CASES, CHANNEL_OFFSET_SAMPLES};
 
 fn truth() -> (Vec<f64>, Vec<f64>) {
@@ -106,11 +108,9 @@ fn field(line: &str, key: &str) -> f64 {
 
 #[test]
 fn qemu_output_matches_the_host_run() {
-    let Some(path) = std::env::var_os("THERMATT_QEMU_LOG") else {
-        println!("THERMATT_QEMU_LOG not set: run firmware/check.sh to compare a QEMU run");
+    let Some(log) = common::qemu_log("THERMATT_QEMU_LOG") else {
         return;
     };
-    let log = std::fs::read_to_string(&path).unwrap();
     let target_ihcp: Vec<&str> = log.lines().filter(|l| l.starts_with("ihcp ")).collect();
     let target_solve: Vec<&str> = log.lines().filter(|l| l.starts_with("solve ")).collect();
     let (host_ihcp, _, _) = host_ihcp_lines();

@@ -14,6 +14,8 @@
 //! identical, instruction counts aside.
 #![cfg(all(not(target_os = "none"), feature = "emulator"))]
 
+mod common;
+
 use thermatt::frames::Attitude;
 use thermatt_firmware::demo::{self, EstimateEvent};
 
@@ -102,11 +104,9 @@ fn pipeline_estimates_match_the_pass_truth() {
 
 #[test]
 fn qemu_estimates_match_the_host_run() {
-    let Ok(path) = std::env::var("THERMATT_QEMU_ESTIMATOR_LOG") else {
-        eprintln!("THERMATT_QEMU_ESTIMATOR_LOG not set: skipping the target comparison");
+    let Some(log) = common::qemu_log("THERMATT_QEMU_ESTIMATOR_LOG") else {
         return;
     };
-    let log = std::fs::read_to_string(&path).unwrap();
     assert!(log.lines().any(|l| l == "result ok"), "the QEMU run did not finish");
     let target: Vec<&str> = log
         .lines()

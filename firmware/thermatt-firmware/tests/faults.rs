@@ -5,6 +5,8 @@
 //! below 1 %, and at least one escape without protection (so the harness is not vacuous).
 #![cfg(not(target_os = "none"))]
 
+mod common;
+
 use std::collections::BTreeMap;
 
 /// The `key=value` fields of a line after its first word.
@@ -72,11 +74,9 @@ fn parse(log: &str) -> BTreeMap<String, (Counts, BTreeMap<String, Counts>)> {
 
 #[test]
 fn qemu_fault_injection_meets_the_targets() {
-    let Ok(path) = std::env::var("THERMATT_QEMU_FAULTS_LOG") else {
-        eprintln!("THERMATT_QEMU_FAULTS_LOG not set: skipping the on-target fault-injection check");
+    let Some(log) = common::qemu_log("THERMATT_QEMU_FAULTS_LOG") else {
         return;
     };
-    let log = std::fs::read_to_string(&path).unwrap();
     assert!(log.lines().any(|l| l == "result ok"), "the QEMU run did not finish");
     let levels = parse(&log);
     assert_eq!(
