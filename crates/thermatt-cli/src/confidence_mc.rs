@@ -465,7 +465,9 @@ pub fn summary_csv(runs: &[ConfRun], noise: &[f64], min_lr: f64) -> String {
     for (_, name) in &lower {
         let _ = write!(o, ",cw_lr_{name}");
     }
-    if let Some((_, name)) = lower.iter().find(|(t, _)| *t <= 1e-3) {
+    // The not-confident rate is re-counted at the first lower threshold at or below 10⁻³.
+    let not_confident_at = lower.iter().copied().find(|(t, _)| *t <= 1e-3);
+    if let Some((_, name)) = not_confident_at {
         let _ = write!(o, ",not_confident_lr_{name}");
     }
     o.push('\n');
@@ -510,8 +512,8 @@ pub fn summary_csv(runs: &[ConfRun], noise: &[f64], min_lr: f64) -> String {
                 let k = conf.iter().filter(|r| r.confident_wrong && r.max_rival_lr < *t).count();
                 let _ = write!(o, ",{k}");
             }
-            if let Some((t, _)) = lower.iter().find(|(t, _)| *t <= 1e-3) {
-                let still = conf.iter().filter(|r| r.max_rival_lr < *t).count();
+            if let Some((t, _)) = not_confident_at {
+                let still = conf.iter().filter(|r| r.max_rival_lr < t).count();
                 let _ = write!(o, ",{}", f(rate(n - still, n), 6));
             }
             o.push('\n');
