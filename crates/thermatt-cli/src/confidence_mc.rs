@@ -718,7 +718,90 @@ pub fn run(s: &Settings, out: &Path, stem: &str, progress: bool) -> Result<Strin
 
 #[cfg(test)]
 mod tests {
-    use super::upper95;
+    use super::{summary_csv, upper95, ConfRun};
+
+    /// A least-squares run at 1 % noise: `error_deg` off at a predicted total 1σ of 1°, pitch carrying all of it.
+    fn run(sunlit: bool, error_deg: f64, confident: bool, max_rival_lr: f64) -> ConfRun {
+        let sigma = 1f64.to_radians();
+        ConfRun {
+            group: "random",
+            scene: "0".into(),
+            noise: 0.01,
+            draw: 0,
+            loss: "ls",
+            sunlit,
+            error_deg,
+            angle_error_rad: [error_deg.to_radians(), 0.0, 0.0],
+            sigma_rad: [sigma; 3],
+            total_sigma_deg: 1.0,
+            condition: 1.0,
+            confident,
+            doubt: if confident { "none" } else { "rival" },
+            max_rival_lr,
+            cost_per_dof: 1.0,
+            candidates: 2,
+            confident_wrong: confident && error_deg > 5.0,
+            baseline_error_deg: error_deg,
+            baseline_ambiguous: false,
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_each_level_and_re_counts_at_lower_thresholds() {
+        // Sunlit: two confident and right (one of them with a rival at Λ = 5e-4), one confident and wrong (rival at
+        // 2e-3), one not confident and wrong. Shadow: one confident and right.
+        let runs = [
+            run(true, 0.5, true, 0.0),
+            run(true, 1.0, true, 5e-4),
+            run(true, 30.0, true, 2e-3),
+            run(true, 40.0, false, 0.5),
+            run(false, 0.2, true, 0.0),
+        ];
+        let csv = summary_csv(&runs, &[0.01], 1e-2);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3, "{csv}");
+        let header: Vec<&str> = lines[0].split(',').collect();
+        let field = |row: usize, name: &str| -> String {
+            let i = header
+                .iter()
+                .position(|h| *h == name)
+                .unwrap_or_else(|| panic!("no column {name}"));
+            lines[row].split(',').nth(i).unwrap_or_default().to_string()
+        };
+        assert_eq!(field(1, "regime"), "sunlit");
+        assert_eq!(field(1, "runs"), "4");
+        assert_eq!(field(1, "confident"), "3");
+        assert_eq!(field(1, "confident_wrong"), "1");
+        assert_eq!(field(1, "confident_wrong_rate"), "0.250000");
+        assert_eq!(field(1, "upper95_over_runs"), format!("{:.6}", upper95(1, 4)));
+        assert_eq!(field(1, "upper95_over_confident"), format!("{:.6}", upper95(1, 3)));
+        assert_eq!(field(1, "not_confident_rate"), "0.250000");
+        assert_eq!(field(1, "wrong_results"), "2");
+        // Pitch errors 0.5, 1 and 30 σ over the confident runs; 0.5 and 1 σ without the confident-wrong one.
+        assert_eq!(
+            field(1, "eff_pitch"),
+            format!("{:.4}", ((0.25 + 1.0 + 900.0) / 3.0_f64).sqrt())
+        );
+        assert_eq!(
+            field(1, "eff_pitch_excl_wrong"),
+            format!("{:.4}", ((0.25 + 1.0) / 2.0_f64).sqrt())
+        );
+        assert_eq!(field(1, "eff_yaw"), "0.0000");
+        // At Λ_min = 3e-3 the wrong run's rival (2e-3) stays implausible; at 1e-3 it is plausible.
+        assert_eq!(field(1, "cw_lr_3e-3"), "1");
+        assert_eq!(field(1, "cw_lr_1e-3"), "0");
+        assert_eq!(field(1, "cw_lr_1e-4"), "0");
+        // At 1e-3 the confident run with a rival at 2e-3 loses its mark (5e-4 stays below): 2 of 4 not confident.
+        assert_eq!(field(1, "not_confident_lr_1e-3"), "0.500000");
+        assert_eq!(field(2, "regime"), "shadow");
+        assert_eq!(field(2, "confident_wrong"), "0");
+        // Columns for thresholds at or above the campaign's are not written.
+        let at_1e3 = summary_csv(&runs, &[0.01], 1e-3);
+        assert!(at_1e3
+            .lines()
+            .next()
+            .is_some_and(|h| h.ends_with("wrong_results,cw_lr_1e-4,not_confident_lr_1e-4")));
+    }
 
     #[test]
     fn the_binomial_upper_bound_matches_an_independent_implementation() {

@@ -124,6 +124,15 @@ fn bad_input_is_an_error_not_a_panic() {
             "/tmp/thermatt-bad",
         ][..],
         &["plot-cost", "no/such/file.toml"][..],
+        &[
+            "window-study",
+            "--small",
+            "--no-progress",
+            "--min-lr",
+            "1.5",
+            "--out",
+            "/tmp/thermatt-bad",
+        ][..],
     ] {
         let out = run(args);
         assert_eq!(
